@@ -1,0 +1,42 @@
+# auvlab — the two commands of the README, plus helpers.
+#   make test      create .venv, install auvlab with its [dev] extra, run the whole test suite
+#   make paper     create .venv, install, reproduce the paper (figures + summary in results/)
+PY      ?= python3
+VENV    ?= .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.installed
+
+.PHONY: all install test test-fast paper notebooks bench lint format clean
+
+all: test
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install --upgrade pip
+	$(BIN)/python -m pip install -e ".[dev]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+lint: $(STAMP)
+	$(BIN)/ruff check auvlab tests exercises benchmarks
+	$(BIN)/ruff format --check auvlab tests benchmarks
+
+format: $(STAMP)
+	$(BIN)/ruff format auvlab tests benchmarks
+	$(BIN)/ruff check --fix auvlab tests exercises benchmarks
+
+test: $(STAMP) lint
+	MPLBACKEND=Agg $(BIN)/python -m pytest
+
+paper: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/auvlab paper --out results
+
+notebooks: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python scripts/execute_notebooks.py
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/run_all.py
+
+clean:
+	rm -rf $(VENV) results build *.egg-info
