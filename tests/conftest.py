@@ -1,0 +1,29 @@
+"""Shared test configuration: headless plotting, the reference-data directory, seeded randomness."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared"
+
+
+@pytest.fixture(scope="session")
+def reference_dir() -> Path:
+    """The vehicle reference data (``../shared/reference`` beside the repository)."""
+    path = SHARED / "reference"
+    if not path.is_dir():
+        pytest.fail(f"reference data not found at {path}: clone the repository beside shared/")
+    return path
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A seeded generator, so that every randomized test is reproducible."""
+    return np.random.default_rng(20161)
