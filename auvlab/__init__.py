@@ -26,6 +26,7 @@ from .conventions import (
     state_vector,
     to_paper_order,
 )
+from .discretize import DiscreteAffineModel, discretize, euler_discretize
 from .exceptions import (
     AuvlabError,
     ConfigurationError,
@@ -37,6 +38,14 @@ from .exceptions import (
     UnitError,
 )
 from .kinematics import euler_rate_matrix, kinematics_jacobian, rotation_zyx, skew, wrap_to_pi
+from .prediction import (
+    StatePrediction,
+    augment_delta_u,
+    prediction_matrices,
+    receding_horizon_gains,
+    state_prediction,
+    unconstrained_delta_u,
+)
 
 __version__ = "0.1.0"
 
@@ -51,25 +60,34 @@ __all__ = [
     "AuvlabError",
     "ConfigurationError",
     "DimensionError",
+    "DiscreteAffineModel",
     "InfeasibleError",
     "InputIdx",
     "NonFiniteError",
     "SingularityError",
     "SolverError",
     "StateIdx",
+    "StatePrediction",
     "UnitError",
     "__version__",
     "as_dict",
+    "augment_delta_u",
+    "discretize",
+    "euler_discretize",
     "euler_rate_matrix",
     "exceptions",
     "from_paper_order",
     "input_index",
     "input_vector",
     "kinematics_jacobian",
+    "prediction_matrices",
+    "receding_horizon_gains",
     "rotation_zyx",
     "skew",
     "state_index",
+    "state_prediction",
     "state_vector",
     "to_paper_order",
+    "unconstrained_delta_u",
     "wrap_to_pi",
 ]
