@@ -257,6 +257,15 @@ def _check_F_Phi(F: object, Phi: object) -> tuple[np.ndarray, np.ndarray]:
     return Fm, Pm
 
 
+def _check_nu(n_inputs: object, Phi: np.ndarray) -> int:
+    nu = check_int(n_inputs, "n_inputs", minimum=1)
+    if Phi.shape[1] % nu:
+        raise DimensionError(
+            f"n_inputs: Phi has {Phi.shape[1]} columns, not a multiple of n_inputs = {nu}"
+        )
+    return nu
+
+
 def _weight_matrix(r_w: object, n: int, nu: int | None = None) -> np.ndarray:
     arr = np.asarray(r_w, dtype=float)
     if arr.ndim == 2:
@@ -293,7 +302,7 @@ def _solve_gain(Phi: np.ndarray, Rbar: np.ndarray) -> np.ndarray:
 
 
 def unconstrained_delta_u(
-    F: object, Phi: object, x_e: object, r: object, r_w: object
+    F: object, Phi: object, x_e: object, r: object, r_w: object, *, n_inputs: int | None = None
 ) -> np.ndarray:
     """Unconstrained optimal ``ΔU = (ΦᵀΦ + R̄)⁻¹ Φᵀ (R_s r − F x_e)``.
 
@@ -308,7 +317,10 @@ def unconstrained_delta_u(
         Set point held over the horizon (scalar: the same for every output), or a stacked
         time-major reference trajectory.
     r_w : float, (nu,), (Nc*nu,) or (Nc*nu, Nc*nu) array_like
-        Move weight: R̄ = r_w I, a diagonal repeated per step, or the full matrix.
+        Move weight: R̄ = r_w I, a diagonal repeated per step (needs ``n_inputs``), a diagonal over
+        the whole horizon, or the full matrix.
+    n_inputs : int, optional
+        nu; needed only to repeat a per-input ``r_w`` over the Nc moves.
 
     Returns
     -------
@@ -339,7 +351,8 @@ def unconstrained_delta_u(
                 f"r: expected a scalar, (ny,) or ({rows},) stacked reference, got shape {rv.shape}"
             )
         rv = np.tile(rv, rows // rv.size)
-    K = _solve_gain(Pm, _weight_matrix(r_w, Pm.shape[1]))
+    nu = None if n_inputs is None else _check_nu(n_inputs, Pm)
+    K = _solve_gain(Pm, _weight_matrix(r_w, Pm.shape[1], nu))
     return K @ (rv - Fm @ xe)
 
 
@@ -382,12 +395,8 @@ def receding_horizon_gains(
     ([[10.0]], [[8.0, 10.0]])
     """
     Fm, Pm = _check_F_Phi(F, Phi)
-    nu = check_int(n_inputs, "n_inputs", minimum=1)
+    nu = _check_nu(n_inputs, Pm)
     ny = check_int(n_outputs, "n_outputs", minimum=1)
-    if Pm.shape[1] % nu:
-        raise DimensionError(
-            f"n_inputs: Phi has {Pm.shape[1]} columns, not a multiple of n_inputs = {nu}"
-        )
     if Fm.shape[0] % ny:
         raise DimensionError(
             f"n_outputs: F has {Fm.shape[0]} rows, not a multiple of n_outputs = {ny}"
