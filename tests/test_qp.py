@@ -1,0 +1,308 @@
+"""Tests of auvlab.qp: condensed MPC QPs and the ProxSuite solver, against qpsolvers backends.
+
+The prediction used here is built in the test by simulating a random stable LTI model (a unit
+pulse per ΔU entry), so these tests do not depend on auvlab.prediction.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from auvlab.exceptions import ConfigurationError, InfeasibleError
+from auvlab.qp import CondensedQPBuilder, QPSolver, build_condensed_qp
+
+EXACT = ("daqp", "quadprog", "clarabel")
+
+
+def random_lti(rng: np.random.Generator, nx: int, nu: int) -> tuple[np.ndarray, np.ndarray]:
+    """A random stable discrete-time model (spectral radius 0.95)."""
+    A = rng.normal(size=(nx, nx))
+    A *= 0.95 / max(abs(np.linalg.eigvals(A)))
+    B = rng.normal(size=(nx, nu))
+    return A, B
+
+
+def simulate(A, B, x0, u_prev, du, Np, Nc):
+    """States 1..Np (stacked) and inputs 0..Np-1 (Np, nu), input held after Nc moves."""
+    nu = B.shape[1]
+    du = np.asarray(du).reshape(Nc, nu)
+    u = np.array(u_prev, dtype=float)
+    x = np.array(x0, dtype=float)
+    xs, us = [], []
+    for j in range(Np):
+        if j < Nc:
+            u = u + du[j]
+        x = A @ x + B @ u
+        xs.append(x)
+        us.append(u.copy())
+    return np.concatenate(xs), np.array(us)
+
+
+def prediction_by_simulation(A, B, x0, u_prev, Np, Nc):
+    nu = B.shape[1]
+    X_free, _ = simulate(A, B, x0, u_prev, np.zeros(Nc * nu), Np, Nc)
+    S = np.empty((X_free.size, Nc * nu))
+    for k in range(Nc * nu):
+        e = np.zeros(Nc * nu)
+        e[k] = 1.0
+        S[:, k] = simulate(A, B, x0, u_prev, e, Np, Nc)[0] - X_free
+    return X_free, S
+
+
+def mpc_problem(seed: int, *, nx=4, nu=2, Np=8, Nc=5, soft=False, tight=True):
+    """A random MPC-shaped problem whose hard version is feasible (ΔU = 0 satisfies it)."""
+    rng = np.random.default_rng(seed)
+    A, B = random_lti(rng, nx, nu)
+    x0 = rng.normal(size=nx)
+    u_prev = rng.uniform(-0.5, 0.5, size=nu)
+    X_free, S = prediction_by_simulation(A, B, x0, u_prev, Np, Nc)
+    ref = 3.0 * rng.normal(size=nx)
+    Q = rng.uniform(0.5, 2.0, size=nx)
+    R = rng.uniform(0.01, 0.1, size=nu)
+    idx = [0, 2]
+    Xb = X_free.reshape(Np, nx)[:, idx]
+    # Bounds that the free response satisfies but the reference pulls across.
+    x_max = np.maximum(Xb.max(axis=0), 0.0) + (0.1 if tight else 50.0)
+    x_min = np.minimum(Xb.min(axis=0), 0.0) - (0.1 if tight else 50.0)
+    kw = dict(
+        u_prev=u_prev,
+        u_min=np.full(nu, -1.0),
+        u_max=np.full(nu, 1.0),
+        du_min=np.full(nu, -0.3),
+        du_max=np.array([0.3, 0.2])[:nu],
+        state_index=idx,
+        x_min=x_min,
+        x_max=x_max,
+        soft=soft,
+    )
+    data = dict(A=A, B=B, x0=x0, X_free=X_free, S=S, ref=ref, Q=Q, R=R, Np=Np, Nc=Nc)
+    return data, kw
+
+
+def direct_cost(data, kw, du):
+    """Cost (15) evaluated by simulation (terminal weight = Q)."""
+    X, _ = simulate(data["A"], data["B"], data["x0"], kw["u_prev"], du, data["Np"], data["Nc"])
+    E = (X.reshape(data["Np"], -1) - data["ref"]) * np.sqrt(data["Q"])
+    du2 = np.asarray(du).reshape(data["Nc"], -1) ** 2 * data["R"]
+    return float(np.sum(E**2) + np.sum(du2))
+
+
+def build(data, kw, **extra):
+    args = {**kw, **extra}
+    return build_condensed_qp(data["X_free"], data["S"], data["ref"], data["Q"], data["R"], **args)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_proxsuite_agrees_with_exact_solvers(seed):
+    data, kw = mpc_problem(seed, Nc=5 if seed % 2 else 8)
+    qp = build(data, kw)
+    res = QPSolver().solve(qp)
+    assert res.success, res.status
+    assert res.max_violation <= 1e-8
+    n_active = 0
+    for name in EXACT:
+        ref = QPSolver(name).solve(qp)
+        assert ref.success, (name, ref.status)
+        np.testing.assert_allclose(res.z, ref.z, atol=1e-6, err_msg=name)
+        np.testing.assert_allclose(res.du[:2], ref.du[:2], atol=1e-6, err_msg=f"{name} Δu_0")
+        n_active = max(n_active, int(np.sum(np.abs(np.abs(ref.z) - 1.0) < 1e-7)))
+    # The objective is the MPC cost (15) computed by direct simulation.
+    assert res.objective == pytest.approx(direct_cost(data, kw, res.du), rel=1e-9, abs=1e-9)
+
+
+def test_problems_have_active_constraints():
+    """The random problems above exercise rate, input and state bounds (not only the interior)."""
+    active = {"rate": 0, "rows": 0}
+    for seed in range(8):
+        data, kw = mpc_problem(seed)
+        qp = build(data, kw)
+        z = QPSolver("daqp").solve(qp).z
+        active["rate"] += int(np.sum(np.isclose(np.abs(z), 1.0, atol=1e-9)))
+        active["rows"] += int(np.sum(qp.G @ z - qp.h > -1e-9))
+    assert active["rate"] > 0
+    assert active["rows"] > 0
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_solution_satisfies_bounds_by_simulation(seed):
+    data, kw = mpc_problem(seed)
+    res = QPSolver().solve(build(data, kw))
+    X, U = simulate(data["A"], data["B"], data["x0"], kw["u_prev"], res.du, data["Np"], data["Nc"])
+    dU = np.diff(np.vstack([kw["u_prev"], U]), axis=0)
+    tol = 1e-8
+    assert np.all(U <= kw["u_max"] + tol) and np.all(U >= kw["u_min"] - tol)
+    assert np.all(dU <= kw["du_max"] + tol) and np.all(dU >= kw["du_min"] - tol)
+    Xb = X.reshape(data["Np"], -1)[:, kw["state_index"]]
+    assert np.all(Xb <= kw["x_max"] + tol) and np.all(Xb >= kw["x_min"] - tol)
+
+
+def test_unconstrained_matches_least_squares():
+    data, _ = mpc_problem(3)
+    qp = build_condensed_qp(data["X_free"], data["S"], data["ref"], data["Q"], data["R"])
+    res = QPSolver().solve(qp)
+    # Independent: stacked weighted least squares [√Q̄ S; √R̄] ΔU ≈ [√Q̄ (r − X_free); 0].
+    Np, Nc = data["Np"], data["Nc"]
+    wq = np.sqrt(np.tile(data["Q"], Np))
+    wr = np.sqrt(np.tile(data["R"], Nc))
+    M = np.vstack([wq[:, None] * data["S"], np.diag(wr)])
+    rhs = np.concatenate([wq * (np.tile(data["ref"], Np) - data["X_free"]), np.zeros(wr.size)])
+    du_ls = np.linalg.lstsq(M, rhs, rcond=None)[0]
+    np.testing.assert_allclose(res.du, du_ls, atol=1e-7)
+
+
+def test_full_weight_matrices_and_terminal_weight():
+    data, _ = mpc_problem(5)
+    rng = np.random.default_rng(11)
+    M = rng.normal(size=(4, 4))
+    Q = M @ M.T
+    P = 3.0 * Q + np.eye(4)
+    qp = build_condensed_qp(data["X_free"], data["S"], data["ref"], Q, np.diag(data["R"]), P=P)
+    du = rng.normal(size=data["S"].shape[1])
+    X = data["X_free"] + data["S"] @ du  # S, X_free came from simulation
+    E = X.reshape(data["Np"], -1) - data["ref"]
+    J = sum(e @ Q @ e for e in E[:-1]) + E[-1] @ P @ E[-1]
+    J += float(np.sum(du.reshape(data["Nc"], -1) ** 2 * data["R"]))
+    z = du / qp.scale
+    assert qp.objective(z) == pytest.approx(J, rel=1e-10)
+    # Same minimizer as an exact solver.
+    np.testing.assert_allclose(QPSolver().solve(qp).z, QPSolver("daqp").solve(qp).z, atol=1e-6)
+
+
+def test_scaling_does_not_change_the_minimizer():
+    data, kw = mpc_problem(2)
+    a = QPSolver("daqp").solve(build(data, kw, scale="rate"))
+    b = QPSolver("daqp").solve(build(data, kw, scale="none"))
+    np.testing.assert_allclose(a.du, b.du, atol=1e-9)
+    assert a.objective == pytest.approx(b.objective, rel=1e-10)
+
+
+def test_warm_started_solves_agree_with_cold_solves():
+    """A sequence of same-size QPs (a moving reference) through one warm-started solver."""
+    data, kw = mpc_problem(7)
+    builder = CondensedQPBuilder(
+        data["Np"],
+        data["Nc"],
+        data["Q"],
+        data["R"],
+        u_min=kw["u_min"],
+        u_max=kw["u_max"],
+        du_min=kw["du_min"],
+        du_max=kw["du_max"],
+        state_index=kw["state_index"],
+        x_min=kw["x_min"],
+        x_max=kw["x_max"],
+    )
+    warm, cold = QPSolver(), QPSolver(warm_start=False)
+    rng = np.random.default_rng(0)
+    for k in range(12):
+        ref = data["ref"] + 0.3 * k * rng.normal(size=4)
+        qp = builder.build(data["X_free"], data["S"], ref, kw["u_prev"])
+        rw, rc, rd = warm.solve(qp), cold.solve(qp), QPSolver("daqp").solve(qp)
+        assert rw.success and rc.success and rd.success
+        np.testing.assert_allclose(rw.z, rc.z, atol=1e-6)
+        np.testing.assert_allclose(rw.z, rd.z, atol=1e-6)
+    # Solving the identical QP again (update + solve on the same workspace) is still right.
+    again = warm.solve(qp)
+    np.testing.assert_allclose(again.z, rd.z, atol=1e-6)
+
+
+def test_soft_bounds_zero_slack_when_feasible():
+    data, kw = mpc_problem(1)
+    hard = QPSolver().solve(build(data, kw))
+    soft = QPSolver().solve(build(data, kw, soft=True))
+    assert hard.success and soft.success
+    assert soft.slack == pytest.approx(0.0, abs=1e-8)
+    np.testing.assert_allclose(soft.du, hard.du, atol=1e-6)
+    ref = QPSolver("daqp").solve(build(data, kw, soft=True))
+    np.testing.assert_allclose(soft.z, ref.z, atol=1e-6)
+
+
+@pytest.mark.parametrize("penalty", [1e4, 1e6])
+@pytest.mark.parametrize("seed", range(6))
+def test_soft_qps_with_large_penalty_agree_with_daqp(seed, penalty):
+    """ProxQP's default infeasibility test wrongly flagged some of these (see QPSolver Notes)."""
+    data, kw = mpc_problem(seed, tight=bool(seed % 2))
+    qp = build(data, kw, soft=True, penalty=penalty)
+    res, ref = QPSolver().solve(qp), QPSolver("daqp").solve(qp)
+    assert res.success, res.status
+    np.testing.assert_allclose(res.z, ref.z, atol=1e-6)
+
+
+def test_soft_bounds_positive_slack_when_hard_is_infeasible():
+    data, kw = mpc_problem(4)
+    # An upper bound on state 0 below what the first predicted state can reach with one move.
+    first = data["X_free"][0]
+    reach = np.abs(data["S"][0, :2]) @ np.array([0.3, 0.2])
+    kw = {**kw, "x_max": np.array([first - reach - 0.5, np.inf]), "x_min": np.full(2, -np.inf)}
+    hard = QPSolver().solve(build(data, kw))
+    assert not hard.success
+    assert hard.status in ("infeasible", "max_iter", "closest_feasible", "inaccurate")
+    assert not QPSolver("daqp").solve(build(data, kw)).success
+    soft_qp = build(data, kw, soft=True, penalty=1e3)
+    soft = QPSolver().solve(soft_qp)
+    assert soft.success, soft.status
+    assert soft.slack >= 0.5 - 1e-6
+    assert soft.max_violation <= 1e-8
+    ref = QPSolver("clarabel").solve(soft_qp)
+    np.testing.assert_allclose(soft.z, ref.z, atol=1e-6)
+    assert soft.slack == pytest.approx(ref.slack, abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("extra", "word"),
+    [
+        ({"u_min": [1.0, -1.0], "u_max": [0.0, 1.0]}, "u_min"),
+        ({"du_min": [-0.3, 0.1], "du_max": [0.3, 0.3]}, "du_min"),
+        ({"du_min": [-0.3, -0.3], "du_max": [-0.1, 0.3]}, "du_max"),
+        ({"x_min": [1.0, -1.0], "x_max": [0.0, 1.0]}, "x_min"),
+        ({"u_prev": [2.0, 0.0], "du_min": [0.0, -0.3]}, "u_prev"),
+    ],
+)
+def test_contradictory_bounds_raise(extra, word):
+    data, kw = mpc_problem(0)
+    with pytest.raises(InfeasibleError, match=word):
+        build(data, kw, **extra)
+
+
+def test_input_outside_bounds_moves_toward_bound_at_max_rate():
+    data, kw = mpc_problem(0)
+    kw = {**kw, "u_prev": np.array([1.7, 0.0]), "x_min": None, "x_max": None, "state_index": ()}
+    res = QPSolver().solve(build(data, kw))
+    assert res.success
+    du = res.du.reshape(data["Nc"], 2)
+    # 1.7 -> 1.4 -> 1.1 -> ≤ 1.0: the first two moves are at the rate limit.
+    np.testing.assert_allclose(du[:2, 0], -0.3, atol=1e-7)
+    assert 1.7 + du[:3, 0].sum() <= 1.0 + 1e-7
+
+
+def test_max_iter_is_reported_not_raised():
+    data, kw = mpc_problem(6, Np=20, Nc=20)
+    res = QPSolver(max_iter=1).solve(build(data, kw))
+    assert res.status == "max_iter"
+    assert not res.success
+    # The solver recovers on the next call (the failed workspace is dropped).
+    solver = QPSolver(max_iter=1)
+    solver.solve(build(data, kw))
+    solver.max_iter = 1000
+    again = solver.solve(build(data, kw))
+    assert again.success
+
+
+def test_max_violation_is_measured_on_the_returned_point():
+    data, kw = mpc_problem(0)
+    qp = build(data, kw)
+    z = np.zeros(qp.n)
+    z[0] = 2.0  # twice the rate limit of input 0
+    assert qp.max_violation(z) >= 0.3 - 1e-12  # 0.3 in the input's unit per step
+    assert qp.max_violation(np.zeros(qp.n)) == 0.0
+
+
+def test_argument_validation():
+    data, _ = mpc_problem(0)
+    with pytest.raises(ConfigurationError, match="Q"):
+        build_condensed_qp(data["X_free"], data["S"], data["ref"], -data["Q"], data["R"])
+    with pytest.raises(ConfigurationError, match="solver"):
+        QPSolver("no-such-solver")
+    with pytest.raises(ConfigurationError, match="Nc"):
+        CondensedQPBuilder(3, 4, [1.0], [1.0])
