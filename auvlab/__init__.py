@@ -27,6 +27,7 @@ from .conventions import (
     to_paper_order,
 )
 from .discretize import DiscreteAffineModel, discretize, euler_discretize
+from .dynamics import state_derivative, state_derivative_batch
 from .exceptions import (
     AuvlabError,
     ConfigurationError,
@@ -38,6 +39,8 @@ from .exceptions import (
     UnitError,
 )
 from .kinematics import euler_rate_matrix, kinematics_jacobian, rotation_zyx, skew, wrap_to_pi
+from .linearize import AffineModel, linearize
+from .model import auv_nlsys, trim
 from .prediction import (
     StatePrediction,
     augment_delta_u,
@@ -46,17 +49,29 @@ from .prediction import (
     state_prediction,
     unconstrained_delta_u,
 )
+from .rigid_body import inertia_tensor, rigid_body_coriolis, rigid_body_mass_matrix
+from .vehicles import (
+    NPSAUV,
+    crossflow_forces,
+    forces,
+    hydrodynamic_coriolis_forces,
+    mass_matrix,
+    propulsion_control_forces,
+    restoring_forces,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
     "INPUTS",
     "INPUT_UNITS",
+    "NPSAUV",
     "N_INPUTS",
     "N_STATES",
     "PAPER_STATE_ORDER",
     "STATES",
     "STATE_UNITS",
+    "AffineModel",
     "AuvlabError",
     "ConfigurationError",
     "DimensionError",
@@ -72,22 +87,36 @@ __all__ = [
     "__version__",
     "as_dict",
     "augment_delta_u",
+    "auv_nlsys",
+    "crossflow_forces",
     "discretize",
     "euler_discretize",
     "euler_rate_matrix",
     "exceptions",
+    "forces",
     "from_paper_order",
+    "hydrodynamic_coriolis_forces",
+    "inertia_tensor",
     "input_index",
     "input_vector",
     "kinematics_jacobian",
+    "linearize",
+    "mass_matrix",
     "prediction_matrices",
+    "propulsion_control_forces",
     "receding_horizon_gains",
+    "restoring_forces",
+    "rigid_body_coriolis",
+    "rigid_body_mass_matrix",
     "rotation_zyx",
     "skew",
+    "state_derivative",
+    "state_derivative_batch",
     "state_index",
     "state_prediction",
     "state_vector",
     "to_paper_order",
+    "trim",
     "unconstrained_delta_u",
     "wrap_to_pi",
 ]
