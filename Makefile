@@ -27,13 +27,13 @@ format: $(STAMP)
 	$(BIN)/ruff check --fix auvlab tests exercises benchmarks
 
 test: $(STAMP) lint
-	MPLBACKEND=Agg $(BIN)/python -m pytest
+	MPLBACKEND=Agg $(BIN)/python -m pytest tests auvlab notebooks --nbval --nbval-current-env --nbval-sanitize-with notebooks/nbval_sanitize.cfg
 
 paper: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/auvlab paper --out results
 
 notebooks: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python scripts/execute_notebooks.py
+	MPLBACKEND=Agg $(BIN)/python scripts/execute_notebooks.py $(NB)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
