@@ -1,0 +1,267 @@
+"""Linearization of the AUV about any operating point, keeping the drift term.
+
+At an operating point (x0, u0) that need not be an equilibrium, a first-order Taylor expansion of
+ẋ = f(x, u) in the deviations x̃ = x − x0, ũ = u − u0 is::
+
+    x̃̇ = A x̃ + B ũ + d,     A = ∂f/∂x|₀,  B = ∂f/∂u|₀,  d = f(x0, u0),     ỹ = C x̃.
+
+The paper's eq. (11) (Ghenaati & Aghaei 2016) drops d; that is exact only at an equilibrium, and the
+successive-linearization MPC linearizes at the current, moving state, where d ≠ 0.
+
+The Jacobians are computed by central differences, all 2·(nx+nu) perturbed points in one call of
+:func:`auvlab.dynamics.state_derivative_batch`, with a relative step per variable
+(h_j = ε^{1/3}·max(|z_j|, 1), so the propeller speed in the hundreds of RPM and angles in rad each
+get a step that balances truncation against round-off; error O(h²) ≈ 1e-10 relative).
+``control.linearize`` uses a one-sided difference with a fixed absolute step of 1e-6 instead.
+
+Examples
+--------
+>>> import numpy as np, auvlab as auv
+>>> x0, u0 = auv.trim(speed=1.0, depth=10.0)
+>>> lin = auv.linearize(None, x0, u0, inputs=["n", "delta_s"])
+>>> lin.A.shape, lin.B.shape, lin.input_names
+((12, 12), (12, 2), ('n', 'delta_s'))
+>>> lin.drift.round(9).tolist()[:7]   # straight flight: only x moves, at 1 m/s
+[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+
+from ._validation import as_vector, check_choice
+from .conventions import INPUTS, STATES
+from .dynamics import check_vehicle, state_derivative, state_derivative_batch
+from .exceptions import ConfigurationError, DimensionError, NonFiniteError
+
+__all__ = ["AffineModel", "linearize"]
+
+_REL_STEP = {"central": np.finfo(float).eps ** (1 / 3), "forward": np.finfo(float).eps ** 0.5}
+
+
+@dataclass(frozen=True)
+class AffineModel:
+    """Continuous affine model ``x̃̇ = A x̃ + B ũ + drift``, ``ỹ = C x̃`` about (x0, u0).
+
+    Attributes
+    ----------
+    A : (nx, nx) ndarray
+        ∂f/∂x at (x0, u0) [1/s, in state units].
+    B : (nx, nu) ndarray
+        ∂f/∂u for the selected inputs (columns in the order of ``input_names``).
+    C : (ny, nx) ndarray
+        Output selection matrix (rows of the identity for ``output_names``).
+    drift : (nx,) ndarray
+        f(x0, u0) [state units / s]; zero at an equilibrium.
+    x0 : (nx,) ndarray
+        Operating-point state.
+    u0 : (5,) ndarray
+        The full operating-point input (all inputs, also those not selected), planes in rad, n in
+        RPM; the unselected inputs stay fixed at these values.
+    state_names, input_names, output_names : tuple of str
+        Labels; ``input_names`` is the selected subset.
+    input_indices : tuple of int
+        Position of each selected input in the full input vector.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    drift: np.ndarray
+    x0: np.ndarray
+    u0: np.ndarray
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+    input_indices: tuple[int, ...] = ()
+
+    def to_statespace(self, name: str | None = None) -> ct.StateSpace:
+        """Return ``(A, B, C, 0)`` as a labelled continuous ``control.StateSpace``.
+
+        The drift is not part of a StateSpace: the result describes the deviations only when the
+        drift is zero (an equilibrium). Use :func:`auvlab.discretize` on the AffineModel itself to
+        keep it.
+
+        Examples
+        --------
+        >>> import auvlab as auv
+        >>> x0, u0 = auv.trim()
+        >>> sys = auv.linearize(None, x0, u0, inputs=["n"], outputs=["u"]).to_statespace()
+        >>> sys.input_labels, sys.output_labels, sys.nstates
+        (['n'], ['u'], 12)
+        """
+        kw: dict[str, object] = {} if name is None else {"name": name}
+        return ct.ss(
+            self.A,
+            self.B,
+            self.C,
+            np.zeros((self.C.shape[0], self.B.shape[1])),
+            states=list(self.state_names),
+            inputs=list(self.input_names),
+            outputs=list(self.output_names),
+            **kw,
+        )
+
+
+def _select(names: object, available: Sequence[str], what: str) -> tuple[int, ...]:
+    if names is None:
+        return tuple(range(len(available)))
+    if isinstance(names, str):
+        names = [names]
+    try:
+        chosen = list(names)  # type: ignore[call-overload]
+    except TypeError:
+        raise ConfigurationError(
+            f"{what}: expected a list of names from {list(available)}, got {names!r}"
+        ) from None
+    if not chosen:
+        raise ConfigurationError(f"{what}: expected at least one name, got an empty list")
+    for n in chosen:
+        if not isinstance(n, str) or n not in available:
+            raise ConfigurationError(
+                f"{what}: unknown name {n!r}; expected one of {list(available)}"
+            )
+    if len(set(chosen)) != len(chosen):
+        raise ConfigurationError(f"{what}: names must be distinct, got {chosen}")
+    return tuple(available.index(n) for n in chosen)
+
+
+def _jacobian(
+    fbatch: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    x0: np.ndarray,
+    u0: np.ndarray,
+    in_idx: tuple[int, ...],
+    method: str,
+    f0: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """[A, B] by finite differences; ``fbatch(X (nx, m), U (nu_all, m)) -> (nx, m)``."""
+    nx = x0.size
+    z0 = np.concatenate([x0, u0[list(in_idx)]])
+    nz = z0.size
+    step = _REL_STEP[method] * np.maximum(np.abs(z0), 1.0)
+    zp = z0 + step
+    zm = z0 - step if method == "central" else z0.copy()
+    denom = zp - zm  # the steps actually taken, after rounding
+    blocks = []
+    for zs in (zp, zm) if method == "central" else (zp,):
+        Z = np.repeat(z0[:, None], nz, axis=1)
+        Z[np.arange(nz), np.arange(nz)] = zs
+        blocks.append(Z)
+    Z = np.hstack(blocks)  # (nz, nz) per side: column j perturbs variable j only
+    U = np.repeat(u0[:, None], Z.shape[1], axis=1)
+    U[list(in_idx)] = Z[nx:]
+    fz = fbatch(Z[:nx], U)
+    if fz.shape != (nx, Z.shape[1]):
+        raise DimensionError(
+            f"vehicle_or_sys: the model returned shape {fz.shape}, expected {(nx, Z.shape[1])}"
+        )
+    lower = fz[:, nz:] if method == "central" else f0[:, None]
+    J = (fz[:, :nz] - lower) / denom
+    if not np.all(np.isfinite(J)):
+        raise NonFiniteError("linearize: the Jacobian has non-finite entries at this (x0, u0)")
+    return J[:, :nx], J[:, nx:]
+
+
+def linearize(
+    vehicle_or_sys: object,
+    x0: object,
+    u0: object,
+    *,
+    inputs: Sequence[str] | str | None = None,
+    outputs: Sequence[str] | str | None = None,
+    method: str = "central",
+) -> AffineModel:
+    """Linearize the AUV (or any continuous ``control.NonlinearIOSystem``) about (x0, u0).
+
+    Parameters
+    ----------
+    vehicle_or_sys : NPSAUV, control.NonlinearIOSystem or None
+        A vehicle (``None`` = the default ``NPSAUV()``), differentiated through the vectorized
+        :func:`auvlab.dynamics.state_derivative_batch`; or a continuous-time I/O system, whose
+        ``dynamics(t, x, u)`` is evaluated once per perturbed point at t = 0.
+    x0 : (12,) array_like
+        Operating-point state [SI, rad] (``sys.nstates`` entries for a system).
+    u0 : (5,) array_like
+        The full operating-point input (planes in rad, n in RPM).
+    inputs : list of str, optional
+        The inputs to keep as columns of B, in this order (default all, e.g. ``["n", "delta_s"]``);
+        the others are held at u0.
+    outputs : list of str, optional
+        State names measured by C (default all states).
+    method : {"central", "forward"}
+        Central differences (default, error O(h²)) or one-sided (O(h), as python-control).
+
+    Returns
+    -------
+    AffineModel
+
+    Raises
+    ------
+    ConfigurationError
+        Unknown or repeated input/output name, unknown method, a discrete-time system.
+    DimensionError, NonFiniteError
+        x0 or u0 of the wrong length or not finite.
+
+    Notes
+    -----
+    The drift is f(x0, u0) (corrected eq. 11, see the module docstring). For the vehicle it is
+    computed by the validated :func:`auvlab.dynamics.state_derivative`, so ``drift`` equals
+    ``state_derivative(x0, u0)`` exactly. Step per variable: h_j = ε^{1/3}·max(|z_j|, 1) (central)
+    or ε^{1/2}·max(|z_j|, 1) (forward); Nocedal & Wright (2006), *Numerical Optimization*, sec. 8.1.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, auvlab as auv
+    >>> x0, u0 = auv.trim()
+    >>> ours = auv.linearize(None, x0, u0)
+    >>> theirs = ct.linearize(auv.auv_nlsys(), x0, u0)
+    >>> bool(np.allclose(ours.A, theirs.A, rtol=1e-3, atol=1e-5))
+    True
+    """
+    method = check_choice(method, "method", tuple(_REL_STEP))
+    if isinstance(vehicle_or_sys, ct.NonlinearIOSystem):
+        sys = vehicle_or_sys
+        if not ct.isctime(sys):
+            raise ConfigurationError(
+                f"vehicle_or_sys: expected a continuous-time system, got dt = {sys.dt}"
+            )
+        state_names, all_inputs = tuple(sys.state_labels), tuple(sys.input_labels)
+        x = as_vector(x0, "x0", sys.nstates, labels=state_names)
+        u = as_vector(u0, "u0", sys.ninputs, labels=all_inputs)
+
+        def fbatch(X: np.ndarray, U: np.ndarray) -> np.ndarray:
+            cols = [sys.dynamics(0.0, X[:, k], U[:, k]) for k in range(X.shape[1])]
+            return np.stack([np.asarray(c, dtype=float).reshape(-1) for c in cols], axis=1)
+
+        drift = np.asarray(sys.dynamics(0.0, x, u), dtype=float).reshape(-1)
+    else:
+        vehicle = check_vehicle(vehicle_or_sys, "vehicle_or_sys")
+        state_names, all_inputs = STATES, INPUTS
+        x = as_vector(x0, "x0", len(STATES), labels=STATES)
+        u = as_vector(u0, "u0", len(INPUTS), labels=INPUTS)
+        drift = np.asarray(state_derivative(x, u, vehicle), dtype=float)
+
+        def fbatch(X: np.ndarray, U: np.ndarray) -> np.ndarray:
+            return np.asarray(state_derivative_batch(X, U, vehicle), dtype=float)
+
+    if drift.shape != x.shape or not np.all(np.isfinite(drift)):
+        raise NonFiniteError(f"linearize: f(x0, u0) is not a finite ({x.size},) vector: {drift}")
+    in_idx = _select(inputs, all_inputs, "inputs")
+    out_idx = _select(outputs, state_names, "outputs")
+    A, B = _jacobian(fbatch, x, u, in_idx, method, drift)
+    return AffineModel(
+        A=A,
+        B=B,
+        C=np.eye(x.size)[list(out_idx)],
+        drift=drift,
+        x0=x,
+        u0=u,
+        state_names=tuple(state_names),
+        input_names=tuple(all_inputs[i] for i in in_idx),
+        output_names=tuple(state_names[i] for i in out_idx),
+        input_indices=in_idx,
+    )
