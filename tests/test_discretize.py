@@ -119,3 +119,72 @@ def test_bad_shapes_and_values() -> None:
         auv.discretize(sysd, dt=0.1)
     with pytest.raises(ConfigurationError, match="B"):
         auv.discretize(ct.ss(np.eye(2), np.ones((2, 1)), np.eye(2), 0), np.ones((2, 1)), 0.1)
+
+
+# --- the linearized AUV ---------------------------------------------------------------------------
+
+_GENERIC = (
+    auv.state_vector(
+        x=3.0, y=-2.0, z=10.5, phi=0.05, theta=0.15, psi=0.4,
+        u=0.6, v=0.05, w=0.08, p=0.01, q=0.03, r=-0.02,
+    ),
+    auv.input_vector(delta_r=-0.05, delta_s=0.1, delta_bp=0.02, delta_bs=-0.03, n=900.0),
+)  # fmt: skip
+
+
+def _paper_start() -> tuple[np.ndarray, np.ndarray]:
+    """Slow and pitched (u = 0.5 m/s, θ = 10°), propeller at the 1 m/s trim: accelerating."""
+    return auv.state_vector(z=10.0, theta=np.deg2rad(10.0), u=0.5), auv.trim(speed=1.0)[1]
+
+
+@pytest.mark.parametrize("where", ["trim", "paper_start", "generic"])
+def test_linearized_auv_matches_sample_system(where: str) -> None:
+    x0, u0 = {"trim": auv.trim(), "paper_start": _paper_start(), "generic": _GENERIC}[where]
+    lin = auv.linearize(None, x0, u0, inputs=["n", "delta_s"], outputs=["u", "theta", "z"])
+    dm = auv.discretize(lin, dt=0.25)
+    sd = ct.sample_system(lin.to_statespace(), 0.25, method="zoh")
+    np.testing.assert_allclose(dm.F, sd.A, rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(dm.G, sd.B, rtol=1e-10, atol=1e-12)
+    # the AffineModel's drift, operating point, C and labels are carried over
+    np.testing.assert_array_equal(dm.x0, x0)
+    np.testing.assert_array_equal(dm.C, lin.C)
+    assert dm.input_names == ("n", "delta_s") and dm.output_names == ("u", "theta", "z")
+    np.testing.assert_allclose(dm.h, auv.discretize(lin.A, lin.B, 0.25, lin.drift).h, rtol=1e-15)
+    assert dm.to_statespace().output_labels == ["u", "theta", "z"]
+
+
+@pytest.mark.parametrize("where", ["paper_start", "generic"])
+@pytest.mark.parametrize("move", [False, True])
+def test_one_step_prediction_with_h_matches_nonlinear_model(where: str, move: bool) -> None:
+    """x_k + G ũ + h against solve_ivp of the nonlinear model over Δt = 0.25 s from x_k.
+
+    Without h the linear model predicts that a non-equilibrium state does not move at all.
+    Measured (max over the 12 states | over ν only):
+      paper_start, ũ = 0: with h 3.8e-7, without 1.2e-1 (ratio 3e-6) | 3.8e-7 vs 2.8e-3 (1.4e-4)
+      paper_start, ũ = (+10 RPM, +1°): 1.9e-6 vs 1.2e-1 (1.5e-5) | 1.9e-6 vs 2.8e-3 (6.9e-4)
+      generic, ũ = 0: 1.5e-5 vs 1.4e-1 (1.1e-4) | 1.5e-5 vs 1.5e-2 (9.9e-4)
+      generic, ũ = (+10 RPM, +1°): 1.5e-5 vs 1.4e-1 (1.1e-4) | 1.5e-5 vs 1.5e-2 (1.0e-3)
+    """
+    x0, u0 = _paper_start() if where == "paper_start" else _GENERIC
+    dt = 0.25
+    lin = auv.linearize(None, x0, u0, inputs=["n", "delta_s"])
+    dm = auv.discretize(lin, dt=dt)
+    du = np.array([10.0, np.deg2rad(1.0)]) if move else np.zeros(2)  # [n, delta_s]
+    u_applied = u0.copy()
+    u_applied[list(lin.input_indices)] += du
+    sol = solve_ivp(
+        lambda t, x: auv.state_derivative(x, u_applied),
+        (0.0, dt),
+        x0,
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+    )
+    x_true = sol.y[:, -1]
+    err_with = np.abs(x0 + dm.step(np.zeros(12), du) - x_true)
+    err_without = np.abs(x0 + dm.G @ du - x_true)
+    nu = slice(6, 12)
+    assert err_with.max() < 3e-5
+    assert err_without.max() > 0.1  # x moves ~0.12 m in 0.25 s
+    assert err_with.max() < 1e-2 * err_without.max()
+    assert err_with[nu].max() < 2e-2 * err_without[nu].max()
