@@ -28,6 +28,7 @@ Examples
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 
 import control as ct
@@ -154,6 +155,9 @@ def _unpack(A: object, B: object, drift: object) -> dict[str, object]:
 def _validated(
     A: object, B: object, dt: object, drift: object
 ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, dict[str, object]]:
+    is_model = isinstance(A, ct.StateSpace) or hasattr(A, "drift")
+    if is_model and dt is None and isinstance(B, numbers.Real) and not isinstance(B, bool):
+        B, dt = None, B  # discretize(model, 0.25): the sample time given positionally
     meta = _unpack(A, B, drift)
     Am = as_matrix(meta.pop("A"), "A")
     nx = Am.shape[0]
@@ -213,6 +217,13 @@ def discretize(
     >>> sd = ct.sample_system(ct.ss(A, B, np.eye(2), 0), 0.25, method="zoh")
     >>> bool(np.allclose(dm.F, sd.A) and np.allclose(dm.G, sd.B))
     True
+
+    A linearized AUV (an :class:`~auvlab.linearize.AffineModel`) brings its own drift:
+
+    >>> x0, u0 = auv.trim()
+    >>> dm = auv.discretize(auv.linearize(None, x0, u0, inputs=["n", "delta_s"]), dt=0.25)
+    >>> dm.G.shape, round(float(dm.h[0]), 6)   # x advances 0.25 m in one sample at 1 m/s
+    ((12, 2), 0.25)
     """
     Am, Bm, dtf, dv, meta = _validated(A, B, dt, drift)
     nx, nu = Bm.shape

@@ -151,6 +151,8 @@ def test_linearized_auv_matches_sample_system(where: str) -> None:
     assert dm.input_names == ("n", "delta_s") and dm.output_names == ("u", "theta", "z")
     np.testing.assert_allclose(dm.h, auv.discretize(lin.A, lin.B, 0.25, lin.drift).h, rtol=1e-15)
     assert dm.to_statespace().output_labels == ["u", "theta", "z"]
+    positional = auv.discretize(lin, 0.25)  # the sample time may be given positionally
+    np.testing.assert_array_equal(positional.F, dm.F)
 
 
 @pytest.mark.parametrize("where", ["paper_start", "generic"])
