@@ -13,14 +13,7 @@ Two equivalent ways to predict over a horizon of Np samples with Nc ≤ Np input
   ``X = Sx x_0 + Su u_{−1} + Sdu ΔU + c`` (:func:`state_prediction`).
 
 All matrices are built by block recursion (one matrix product per step), never by matrix powers.
-
-Examples
---------
->>> import numpy as np, auvlab as auv
->>> Ae, Be, Ce = auv.augment_delta_u([[0.8]], [[0.1]], [[1.0]])
->>> F, Phi = auv.prediction_matrices(Ae, Be, Ce, Np=10, Nc=4)
->>> np.round((Phi.T @ Phi)[0], 4).tolist()
-[1.1541, 1.0407, 0.9116, 0.7726]
+The function examples reproduce Wang's Example 1.2 (A = 0.8, B = 0.1, C = 1, Np = 10, Nc = 4).
 """
 
 from __future__ import annotations
