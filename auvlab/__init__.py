@@ -41,6 +41,7 @@ from .exceptions import (
 from .kinematics import euler_rate_matrix, kinematics_jacobian, rotation_zyx, skew, wrap_to_pi
 from .linearize import AffineModel, linearize
 from .model import auv_nlsys, trim
+from .mpc import LinearMPC, MPCConfig, MPCController, StepInfo
 from .prediction import (
     StatePrediction,
     augment_delta_u,
@@ -49,6 +50,7 @@ from .prediction import (
     state_prediction,
     unconstrained_delta_u,
 )
+from .qp import CondensedQP, CondensedQPBuilder, QPResult, QPSolver, build_condensed_qp
 from .rigid_body import inertia_tensor, rigid_body_coriolis, rigid_body_mass_matrix
 from .vehicles import (
     NPSAUV,
@@ -73,21 +75,30 @@ __all__ = [
     "STATE_UNITS",
     "AffineModel",
     "AuvlabError",
+    "CondensedQP",
+    "CondensedQPBuilder",
     "ConfigurationError",
     "DimensionError",
     "DiscreteAffineModel",
     "InfeasibleError",
     "InputIdx",
+    "LinearMPC",
+    "MPCConfig",
+    "MPCController",
     "NonFiniteError",
+    "QPResult",
+    "QPSolver",
     "SingularityError",
     "SolverError",
     "StateIdx",
     "StatePrediction",
+    "StepInfo",
     "UnitError",
     "__version__",
     "as_dict",
     "augment_delta_u",
     "auv_nlsys",
+    "build_condensed_qp",
     "crossflow_forces",
     "discretize",
     "euler_discretize",

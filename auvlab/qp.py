@@ -91,8 +91,12 @@ class CondensedQP:
         return np.asarray(z)[: self.n_du] * self.scale
 
     def slack(self, z: np.ndarray) -> float:
-        """Return the slack of a solution (0.0 when the QP has no slack variable)."""
-        return float(np.asarray(z)[self.n_du]) if self.n_slack else 0.0
+        """Return the slack of a solution, >= 0 (0.0 when the QP has no slack variable).
+
+        A solver may return a slack a round-off below zero; that is reported as 0.0 (it still
+        counts in :meth:`max_violation`).
+        """
+        return max(0.0, float(np.asarray(z)[self.n_du])) if self.n_slack else 0.0
 
     def objective(self, z: np.ndarray) -> float:
         """Return ``½ zᵀ P z + qᵀ z + constant``."""
@@ -360,6 +364,15 @@ class CondensedQPBuilder:
         self._lb, self._ub = lb, ub
         self._j1 = np.repeat(np.arange(1, Nc + 1), nu).astype(float)
 
+    def first_move_bounds(self, u_prev: object) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds (lo, hi) (nu,) on the first move Δu_0 from ``u_prev``: rate and input limits.
+
+        The input bounds are relaxed as in the class Notes when ``u_prev`` lies outside them.
+        """
+        up = as_vector(u_prev, "u_prev", self.nu)
+        hi, lo = self._input_bounds(up)
+        return np.maximum(lo[: self.nu], self.du_min), np.minimum(hi[: self.nu], self.du_max)
+
     # ------------------------------------------------------------------------------------------
     def _input_bounds(self, u_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per-step (Nc·nu,) upper/lower input bounds, relaxed when u_prev is outside."""
@@ -426,36 +439,34 @@ class CondensedQPBuilder:
                 f"reference: expected shape ({nx},) or ({Np * nx},), got {ref.shape}"
             )
         up = np.zeros(nu) if u_prev is None else as_vector(u_prev, "u_prev", nu)
+        w, Qw = self._w_idx, self._Qw
         if P is None:
             Pw, diag = self._Pw, self._diag
         else:
             Pm = _weight_matrix(P, "P", nx)
-            w = self._w_idx
-            off = Pm.copy()
-            off[np.ix_(w, w)] = 0.0
-            if np.any(off != 0):
-                raise ConfigurationError(
-                    "P: expected weights only on states weighted by Q or the builder's P"
-                )
+            p_support = np.flatnonzero(np.any(Pm != 0, axis=0) | np.any(Pm != 0, axis=1))
+            if not np.all(np.isin(p_support, w)):
+                # A terminal weight on more states than Q (e.g. a DARE solution).
+                w = np.union1d(w, p_support)
+                Qw = self.Q[np.ix_(w, w)]
             Pw = Pm[np.ix_(w, w)]
-            diag = self._diag and _is_diag(Pw)
+            diag = _is_diag(Qw) and _is_diag(Pw)
 
-        w = self._w_idx
         k = w.size
         S3 = S.reshape(Np, nx, Nc * nu)
         Sw = S3[:, w, :] * self.scale[None, None, :]  # (Np, k, n_du), scaled columns
         E = (Xf - ref).reshape(Np, nx)[:, w]  # (Np, k)
         if diag:
-            qd = np.diag(self._Qw)
+            qd = np.diag(Qw)
             W = np.vstack([np.tile(qd, (Np - 1, 1)), np.diag(Pw)[None, :]])  # (Np, k)
             WS = Sw * W[:, :, None]
             WE = E * W
         else:
             WS = np.empty_like(Sw)
-            WS[:-1] = np.einsum("ij,tjm->tim", self._Qw, Sw[:-1])
+            WS[:-1] = np.einsum("ij,tjm->tim", Qw, Sw[:-1])
             WS[-1] = Pw @ Sw[-1]
             WE = np.empty_like(E)
-            WE[:-1] = E[:-1] @ self._Qw.T
+            WE[:-1] = E[:-1] @ Qw.T
             WE[-1] = Pw @ E[-1]
         Sf = Sw.reshape(Np * k, -1)
         Huu = Sf.T @ WS.reshape(Np * k, -1)
