@@ -12,7 +12,7 @@ Examples
 >>> x0, u0 = auv.trim(speed=1.0, depth=10.0)
 >>> round(float(u0[auv.InputIdx.N]), 4)
 795.7747
->>> lin = ct.linearize(sys, x0, u0)
+>>> lin = ct.linearize(sys, x0, u0, copy_names=True)
 >>> lin.A.shape, lin.B.shape
 ((12, 12), (12, 5))
 """
@@ -140,7 +140,8 @@ def trim(
 
     z0 = np.array([n_guess, 0.0, 0.0, 0.0])
     if np.max(np.abs(residual(z0))) > TRIM_TOLERANCE:
-        sol = least_squares(residual, z0, x_scale=[n_guess, 0.1, 0.1, 0.1 * speed], xtol=1e-15)
+        scale = [n_guess, 0.1, 0.1, 0.1 * speed]
+        sol = least_squares(residual, z0, x_scale=scale, xtol=1e-15, ftol=1e-15, gtol=1e-15)
         z0 = sol.x
     x0, u0 = build(z0)
     worst = float(np.max(np.abs(state_derivative(x0, u0, vehicle)[1:])))
