@@ -220,3 +220,15 @@ def test_control_surfaces_act_in_the_expected_directions():
     bow = auv.propulsion_control_forces(CORRECTED, nu, np.array([0, 0, 0.1, 0.1, 1193.66]))
     one = auv.propulsion_control_forces(CORRECTED, nu, np.array([0, 0, 0.1, 0, 1193.66]))
     np.testing.assert_allclose(bow[2:5:2], 2 * one[2:5:2], rtol=1e-12)  # the two bow planes add
+
+
+def test_corrected_propeller_terms_for_backward_motion():
+    # drag opposes the motion: moving backwards with the propeller stopped pushes forward
+    thrust, _, _ = propeller_terms(CORRECTED, -0.5, 0.0)
+    assert thrust == pytest.approx(0.00385 * 0.25)
+    tau = auv.propulsion_control_forces(CORRECTED, np.array([-0.5, 0, 0, 0, 0, 0]), np.zeros(5))
+    assert tau[0] > 0
+    # the slipstream increment u·ε + u depends on |u| (actuator-disc form), as documented
+    _, ue_fwd, _ = propeller_terms(CORRECTED, 0.5, 800.0)
+    _, ue_back, _ = propeller_terms(CORRECTED, -0.5, 800.0)
+    assert ue_back - 0.5 == pytest.approx(ue_fwd + 0.5, rel=1e-12)
