@@ -7,7 +7,7 @@ Constraints Using Model Predictive Control*, on the Healey–Lienard vehicle (Fo
 
 from __future__ import annotations
 
-from . import exceptions
+from . import exceptions, grading
 from .conventions import (
     INPUT_UNITS,
     INPUTS,
@@ -106,6 +106,7 @@ __all__ = [
     "exceptions",
     "forces",
     "from_paper_order",
+    "grading",
     "hydrodynamic_coriolis_forces",
     "inertia_tensor",
     "input_index",

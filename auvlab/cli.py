@@ -1,0 +1,192 @@
+"""The ``auvlab`` command line: ``auvlab grade ...`` (and ``auvlab paper ...``).
+
+Subcommands are registered by one ``_add_<name>_parser(subparsers)`` function each, which adds
+its parser and sets ``func`` (a callable ``(args) -> int`` exit status) as a default. ``main``
+parses, dispatches, and turns an :class:`~auvlab.exceptions.AuvlabError` into a one-line message
+and exit status 2, never a traceback.
+
+Exit status: 0 done; 1 the grading run itself had a problem (or ``--verify`` found some);
+2 wrong usage (unknown exercise, missing file, bad option).
+
+Examples
+--------
+>>> main(["grade", "ex01", "--reference", "--quiet"])
+ex01_kinematics: 31 / 31 points
+0
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from . import __version__
+from .exceptions import AuvlabError
+
+__all__ = ["build_parser", "main"]
+
+
+# ---------------------------------------------------------------------------------------------
+# auvlab grade
+
+
+def _add_grade_parser(subparsers: Any) -> None:
+    from .grading import DEFAULT_TIMEOUT
+
+    p = subparsers.add_parser(
+        "grade",
+        help="grade an exercise: score table with feedback",
+        description=(
+            "Grade exercises/exNN_topic/student.py (or --student PATH) against the exercise's "
+            "graded tests, in a separate Python process with a per-test time limit, and print "
+            "the score table. The exercise is looked up in --exercises-dir, else "
+            "$AUVLAB_EXERCISES_DIR, else the current directory and its parents, else beside "
+            "the installed package."
+        ),
+    )
+    p.add_argument(
+        "exercise",
+        nargs="?",
+        help="exercise name: ex01, 1 or ex01_kinematics ('all' with --verify or --list)",
+    )
+    p.add_argument("--student", metavar="PATH", help="the student.py (or its folder) to grade")
+    p.add_argument("--json", metavar="FILE", help="also write Gradescope's results.json to FILE")
+    p.add_argument("--exercises-dir", metavar="DIR", help="folder holding the exNN_* folders")
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=DEFAULT_TIMEOUT,
+        metavar="S",
+        help=f"per-test time limit in seconds (default {DEFAULT_TIMEOUT:g})",
+    )
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--reference",
+        action="store_true",
+        help="grade the library's answers instead of a student.py (must be full marks)",
+    )
+    mode.add_argument(
+        "--verify",
+        action="store_true",
+        help="run the honesty checks of the exercise (reference, stub, mutants, signatures)",
+    )
+    mode.add_argument("--list", action="store_true", help="list the exercises and exit")
+    p.add_argument("-q", "--quiet", action="store_true", help="print only the total")
+    p.set_defaults(func=_cmd_grade)
+
+
+def _cmd_grade(args: argparse.Namespace) -> int:
+    from . import grading
+
+    if args.list:
+        for ex in grading.list_exercises(args.exercises_dir):
+            print(f"{ex.short_name}  {ex.name}  ({ex.path})")
+        return 0
+    if not args.exercise:
+        raise grading.ExerciseNotFoundError(
+            "exercise: expected a name such as ex01 (see `auvlab grade --list`), got nothing"
+        )
+    if args.verify:
+        from .grading.honesty import verify
+
+        if args.exercise == "all":
+            exercises = grading.list_exercises(args.exercises_dir)
+        else:
+            exercises = [grading.find_exercise(args.exercise, args.exercises_dir)]
+        problems = verify(exercises, timeout=args.timeout)
+        for name, found in problems.items():
+            print(f"{name}: {'ok' if not found else f'{len(found)} problem(s)'}")
+            for problem in found:
+                print(f"  - {problem}")
+        return 1 if any(problems.values()) else 0
+    if args.reference and args.student:
+        raise AuvlabError("--reference and --student: expected one of them, got both")
+    report = grading.grade(
+        args.exercise,
+        grading.REFERENCE if args.reference else args.student,
+        exercises_dir=args.exercises_dir,
+        timeout=args.timeout,
+        json_path=args.json,
+    )
+    if args.quiet:
+        print(f"{report.exercise}: {report.score:g} / {report.max_score:g} points")
+    else:
+        print(report.table())
+    if args.json:
+        print(f"wrote {args.json}", file=sys.stderr)
+    return 1 if report.problems else 0
+
+
+# ---------------------------------------------------------------------------------------------
+# auvlab paper
+#
+# The paper's scenario lives in auvlab.paper. That module registers its own subcommand by
+# defining ``add_cli_parser(subparsers)``, which must call ``subparsers.add_parser("paper", ...)``
+# and ``set_defaults(func=<callable(args) -> int>)``. Until it exists, ``auvlab paper`` explains
+# that it is not available instead of failing with "invalid choice".
+
+
+def _add_paper_parser(subparsers: Any) -> None:
+    if importlib.util.find_spec("auvlab.paper") is not None:
+        from . import paper  # type: ignore[attr-defined]
+
+        register = getattr(paper, "add_cli_parser", None)
+        if register is not None:
+            register(subparsers)
+            return
+    p = subparsers.add_parser("paper", help="reproduce the paper's figures (not available)")
+    p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    p.set_defaults(func=_cmd_paper_unavailable)
+
+
+def _cmd_paper_unavailable(args: argparse.Namespace) -> int:
+    print("auvlab paper: not available in this version of auvlab (no auvlab.paper module)")
+    return 2
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``auvlab`` argument parser with every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="auvlab",
+        description="auvlab: constrained MPC speed control of a 6-DOF AUV, as a course.",
+    )
+    parser.add_argument("--version", action="version", version=f"auvlab {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    _add_paper_parser(subparsers)
+    _add_grade_parser(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``auvlab`` command; return its exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    status : int
+        0 success, 1 a problem in the run, 2 wrong usage.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "func", None) is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args))
+    except AuvlabError as exc:
+        print(f"auvlab {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,308 @@
+"""Assertion helpers for graded tests: messages that name the inputs and say what is wrong.
+
+A graded test calls the student's function, computes the expected value with the library (the
+answer key) and hands both to :func:`assert_close`. When they differ, the message a student reads
+names the call (``euler_rate_matrix(phi=0.5, theta=-0.3)``), then says what is wrong in this
+order: the type (``returned None``), the shape, non-finite entries, and finally the largest error
+with its index (and row/column for matrices), the two values there and how many entries differ.
+
+Every helper lets :class:`NotImplementedError` propagate untouched, so an unfinished stub is
+reported as "not attempted" by the grader rather than as a wrong answer.
+
+Examples
+--------
+>>> import numpy as np
+>>> try:
+...     assert_close(np.eye(2), [[1.0, 0.0], [0.5, 1.0]], name="T", inputs={"phi": 0.1})
+... except AssertionError as exc:
+...     print(exc)
+T(phi=0.1): wrong value.
+  largest error 0.5 at index [1, 0] (row 2, column 1): got 0, expected 0.5
+  1 of 4 entries outside the tolerance |got - expected| <= 1e-09 + 1e-06*|expected|
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+__all__ = ["assert_close", "assert_shape", "describe_call", "expect_raises", "format_value"]
+
+_MAX_VALUE_CHARS = 160
+
+
+def format_value(value: Any, *, precision: int = 6) -> str:
+    """Format an input or result compactly for a feedback message.
+
+    Parameters
+    ----------
+    value : object
+        A number, an array_like or anything else (shown with ``repr``).
+    precision : int
+        Significant digits of floats.
+
+    Returns
+    -------
+    text : str
+        At most about 160 characters; long arrays are summarised by numpy.
+
+    Examples
+    --------
+    >>> format_value(0.30000000000000004)
+    '0.3'
+    >>> format_value(np.array([0.0, 1.0, 2.5]))
+    '[0, 1, 2.5]'
+    """
+    if isinstance(value, bool | str) or value is None:
+        return repr(value)
+    if isinstance(value, int | float | np.integer | np.floating):
+        return (
+            f"{float(value):.{precision}g}"
+            if isinstance(value, float | np.floating)
+            else str(value)
+        )
+    if isinstance(value, np.ndarray | list | tuple):
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            text = repr(value)
+        else:
+            text = np.array2string(
+                arr,
+                separator=", ",
+                threshold=24,
+                edgeitems=3,
+                max_line_width=10_000,
+                formatter={"float_kind": lambda x: f"{x:.{precision}g}"},
+            )
+    else:
+        text = repr(value)
+    text = " ".join(text.split())
+    if len(text) > _MAX_VALUE_CHARS:
+        text = text[: _MAX_VALUE_CHARS - 3] + "..."
+    return text
+
+
+def describe_call(name: str | None, inputs: Mapping[str, Any] | None) -> str:
+    """Return ``name(arg=value, ...)``, the header of every feedback message.
+
+    Examples
+    --------
+    >>> describe_call("euler_rate_matrix", {"phi": 0.5, "theta": -0.3})
+    'euler_rate_matrix(phi=0.5, theta=-0.3)'
+    >>> describe_call(None, None)
+    'result'
+    """
+    head = name or "result"
+    if inputs is None:
+        return head
+    args = ", ".join(f"{key}={format_value(val)}" for key, val in inputs.items())
+    return f"{head}({args})"
+
+
+def _index_text(index: tuple[int, ...]) -> str:
+    text = "[" + ", ".join(str(i) for i in index) + "]"
+    if len(index) == 2:
+        text += f" (row {index[0] + 1}, column {index[1] + 1})"
+    return text
+
+
+def assert_shape(
+    actual: Any,
+    shape: tuple[int, ...],
+    *,
+    inputs: Mapping[str, Any] | None = None,
+    name: str | None = None,
+) -> np.ndarray:
+    """Check that a student's result is a numeric array of ``shape``; return it as an array.
+
+    Raises
+    ------
+    AssertionError
+        If ``actual`` is None, not numeric, complex, or of another shape.
+
+    Examples
+    --------
+    >>> assert_shape([[1, 2], [3, 4]], (2, 2)).dtype
+    dtype('float64')
+    >>> try:
+    ...     assert_shape(None, (3, 3), name="skew", inputs={"a": [1, 2, 3]})
+    ... except AssertionError as exc:
+    ...     print(exc)  # doctest: +ELLIPSIS
+    skew(a=[1, 2, 3]): returned None, expected an array of shape (3, 3) (did you forget ...
+    """
+    call = describe_call(name, inputs)
+    shape = tuple(shape)
+    if actual is None:
+        raise AssertionError(
+            f"{call}: returned None, expected an array of shape {shape} "
+            "(did you forget the `return` statement?)."
+        )
+    if np.iscomplexobj(actual):
+        raise AssertionError(f"{call}: returned complex values, expected real ones.")
+    try:
+        arr = np.asarray(actual, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise AssertionError(
+            f"{call}: returned {type(actual).__name__} {format_value(actual)}, which is not a "
+            f"numeric array of shape {shape} ({exc})."
+        ) from None
+    if arr.shape != shape:
+        raise AssertionError(f"{call}: wrong shape: got {arr.shape}, expected {shape}.")
+    return arr
+
+
+def assert_close(
+    actual: Any,
+    expected: Any,
+    *,
+    inputs: Mapping[str, Any] | None = None,
+    name: str | None = None,
+    rtol: float = 1e-6,
+    atol: float = 1e-9,
+    hint: str | None = None,
+) -> None:
+    """Check a student's numeric result against the expected one, with a helpful message.
+
+    Parameters
+    ----------
+    actual : array_like or object
+        What the student's function returned.
+    expected : array_like
+        The answer (usually computed with the library).
+    inputs : mapping of str to object, optional
+        The arguments of the call, named as in the signature; they are shown in the message.
+    name : str, optional
+        The function's name, shown in the message.
+    rtol, atol : float
+        Entries agree when ``|actual - expected| <= atol + rtol * |expected|``.
+    hint : str, optional
+        One more line appended to the message of a wrong value (e.g. which equation to re-read).
+
+    Raises
+    ------
+    AssertionError
+        If the type, the shape or any value disagrees. The message says, in this order:
+        what was returned instead of an array, the shapes, non-finite entries, the largest error
+        and where (index, and row/column for matrices), and how many entries are off.
+
+    Notes
+    -----
+    The comparison is the one of :func:`numpy.testing.assert_allclose`; only the message differs.
+
+    Examples
+    --------
+    >>> assert_close([1.0, 2.0], np.array([1.0, 2.0]))
+    >>> try:
+    ...     assert_close(np.ones(3), np.ones((3, 1)), name="f", inputs={"x": 2})
+    ... except AssertionError as exc:
+    ...     print(exc)
+    f(x=2): wrong shape: got (3,), expected (3, 1).
+    """
+    call = describe_call(name, inputs)
+    expected_arr = np.asarray(expected, dtype=float)
+    actual_arr = assert_shape(actual, expected_arr.shape, inputs=inputs, name=name)
+    bad_finite = ~np.isfinite(actual_arr) & np.isfinite(expected_arr)
+    if np.any(bad_finite):
+        where = tuple(int(i) for i in np.argwhere(bad_finite)[0])
+        raise AssertionError(
+            f"{call}: got {actual_arr[where]} at index {_index_text(where)}, expected "
+            f"{format_value(expected_arr[where])} ({int(bad_finite.sum())} of "
+            f"{actual_arr.size} entries are not finite)."
+        )
+    err = np.abs(actual_arr - expected_arr)
+    err = np.where(np.isnan(err) & np.isnan(actual_arr) & np.isnan(expected_arr), 0.0, err)
+    tol = atol + rtol * np.abs(expected_arr)
+    outside = err > tol
+    if not np.any(outside):
+        return
+    excess = np.where(outside, err, -np.inf)
+    where = tuple(int(i) for i in np.unravel_index(int(np.argmax(excess)), err.shape))
+    lines = [
+        f"{call}: wrong value.",
+        f"  largest error {format_value(err[where], precision=4)} at index {_index_text(where)}: "
+        f"got {format_value(actual_arr[where])}, expected {format_value(expected_arr[where])}",
+        f"  {int(outside.sum())} of {err.size} entries outside the tolerance "
+        f"|got - expected| <= {atol:g} + {rtol:g}*|expected|",
+    ]
+    if actual_arr.ndim == 0:
+        lines[1] = (
+            f"  largest error {format_value(err[where], precision=4)}: got "
+            f"{format_value(actual_arr[where])}, expected {format_value(expected_arr[where])}"
+        )
+        del lines[2]
+    if hint:
+        lines.append(f"  hint: {hint}")
+    raise AssertionError("\n".join(lines))
+
+
+def expect_raises(
+    exceptions: type[BaseException] | tuple[type[BaseException], ...],
+    func: Callable[..., Any],
+    /,
+    *args: Any,
+    name: str | None = None,
+    why: str | None = None,
+    **kwargs: Any,
+) -> BaseException:
+    """Check that ``func(*args, **kwargs)`` raises one of ``exceptions``.
+
+    Parameters
+    ----------
+    exceptions : exception type or tuple of types
+        What the call must raise (e.g. ``ValueError`` for an undefined input).
+    func : callable
+        The student's function.
+    *args, **kwargs
+        Its arguments; keyword arguments are also shown by name in the message.
+    name : str, optional
+        The function's name in the message (default ``func.__name__``).
+    why : str, optional
+        Why the call must fail, appended to the message.
+
+    Returns
+    -------
+    exc : BaseException
+        The exception that was raised.
+
+    Raises
+    ------
+    AssertionError
+        If the call returned, or raised something else. :class:`NotImplementedError` propagates
+        (the stub is not attempted yet).
+
+    Examples
+    --------
+    >>> def f(x):
+    ...     return 1.0 / x
+    >>> try:
+    ...     expect_raises(ValueError, f, 0.5, why="x must be an integer")
+    ... except AssertionError as exc:
+    ...     print(exc)
+    f(x=0.5): expected ValueError, but it returned 2 (x must be an integer).
+    """
+    label = name or getattr(func, "__name__", "function")
+    try:
+        shown: dict[str, Any] = dict(inspect.signature(func).bind(*args, **kwargs).arguments)
+    except (TypeError, ValueError):
+        shown = {f"arg{i}": a for i, a in enumerate(args)} | dict(kwargs)
+    call = describe_call(label, shown)
+    wanted = exceptions if isinstance(exceptions, tuple) else (exceptions,)
+    wanted_text = " or ".join(e.__name__ for e in wanted)
+    reason = f" ({why})" if why else ""
+    try:
+        result = func(*args, **kwargs)
+    except NotImplementedError:
+        raise
+    except wanted as exc:
+        return exc
+    except Exception as exc:
+        raise AssertionError(
+            f"{call}: expected {wanted_text}, but it raised {type(exc).__name__}: {exc}{reason}."
+        ) from None
+    raise AssertionError(
+        f"{call}: expected {wanted_text}, but it returned {format_value(result)}{reason}."
+    )

@@ -1,0 +1,470 @@
+"""Run graded tests in a child process and collect a :class:`GradeReport` per student module.
+
+How a run works (the design, in order):
+
+1. **Pristine copies.** A fresh temporary folder gets, per job, a copy of the exercise's graded
+   test file (and its optional ``data/`` folder) and a copy of the student's ``student.py``.
+   Nothing the student's module does to those copies reaches the exercise folder, and the graded
+   tests are always the exercise's, never a file the student keeps elsewhere.
+2. **A fresh interpreter.** ``python -m pytest -p auvlab.grading.plugin`` runs in that folder in a
+   child process (its own session, stdin closed, output to a log file, no bytecode written, no
+   auto-loaded third-party pytest plugins, ``PYTEST_ADDOPTS`` ignored). The student module is
+   therefore imported anew on every run — never a cached copy from a notebook kernel — while the
+   reference (``import auvlab``) is the library this process uses.
+3. **Per-test limits.** The plugin stops a test after ``timeout`` seconds with ``SIGALRM`` (POSIX).
+   The parent watches the plugin's event log too: if a test runs past ``2 * timeout + 5`` s (the
+   code ignored the signal, or the OS has none) it kills the child, records "timeout" for that
+   test and starts a new child for the tests not yet graded. The same restart covers a child that
+   dies (``os._exit``, a segfault): the test that was running is reported as an error, the others
+   still run. Captured output is truncated per test, so megabytes of printing are harmless.
+4. **Several jobs, one child.** Jobs (exercise, student file) share the child process: the tests
+   of job ``k`` live in their own folder, are imported with ``--import-mode=importlib`` and each
+   folder's ``student`` fixture loads its own ``student.py``. This is how the honesty checks
+   grade the reference, the stub and every mutant of every exercise with one interpreter start.
+
+Examples
+--------
+>>> report = grade("ex01", student="reference")
+>>> report.score == report.max_score > 0
+True
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import ConfigurationError
+from ._common import DEFAULT_TIMEOUT, STUDENT_FILE
+from .exercises import Exercise, find_exercise, reference_student_source, reference_table
+from .report import GradeReport, TestResult
+
+__all__ = ["REFERENCE", "GradingJob", "check", "grade", "grade_many"]
+
+REFERENCE = "reference"
+"""Pass ``student=REFERENCE`` to grade the library's answers (must score full marks)."""
+
+WATCHDOG_GRACE = 5.0
+"""Seconds the parent waits beyond ``2 * timeout`` before it kills a child ignoring its limit."""
+
+COLLECT_TIMEOUT = 120.0
+"""Seconds the child may take to start and collect the tests."""
+
+_POLL = 0.02
+
+
+@dataclass(frozen=True)
+class GradingJob:
+    """One student module to grade against one exercise.
+
+    Attributes
+    ----------
+    exercise : Exercise
+        What to grade against.
+    student : Path or "reference"
+        The ``student.py`` to grade, or :data:`REFERENCE` for the library's answers.
+    label : str
+        Free text shown in the report header (e.g. ``"mutant paper_j2_typo"``).
+    """
+
+    exercise: Exercise
+    student: Path | str
+    label: str = ""
+
+
+def _resolve_student(exercise: Exercise, student: str | os.PathLike[str] | None) -> Path | str:
+    if student is None:
+        return exercise.student_file
+    if isinstance(student, str) and student == REFERENCE:
+        return REFERENCE
+    path = Path(student).expanduser()
+    if path.is_dir():
+        path = path / STUDENT_FILE
+    if not path.is_file():
+        raise ConfigurationError(f"student: expected a {STUDENT_FILE} file, got {str(student)!r}")
+    return path.resolve()
+
+
+def _child_env() -> dict[str, str]:
+    env = dict(os.environ)
+    for key in ("PYTEST_ADDOPTS", "PYTEST_PLUGINS", "PYTHONSTARTUP"):
+        env.pop(key, None)
+    env["PYTEST_DISABLE_PLUGIN_AUTOLOAD"] = "1"
+    env["PYTHONDONTWRITEBYTECODE"] = "1"
+    env["MPLBACKEND"] = "Agg"
+    # Make the child import the very auvlab this process uses (also when it is not installed).
+    package_parent = str(Path(__file__).resolve().parents[2])
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (package_parent, env.get("PYTHONPATH", "")) if p)
+    return env
+
+
+class _EventReader:
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.offset = 0
+        self.partial = b""
+
+    def read(self) -> list[dict[str, Any]]:
+        if not self.path.exists():
+            return []
+        with open(self.path, "rb") as fh:
+            fh.seek(self.offset)
+            data = fh.read()
+        self.offset += len(data)
+        data = self.partial + data
+        *lines, self.partial = data.split(b"\n")
+        events = []
+        for line in lines:
+            if line.strip():
+                try:
+                    events.append(json.loads(line))
+                except json.JSONDecodeError:
+                    continue
+        return events
+
+
+def _kill(proc: subprocess.Popen[bytes]) -> None:
+    if proc.poll() is not None:
+        return
+    try:
+        if os.name == "posix":
+            os.killpg(proc.pid, signal.SIGKILL)
+        else:
+            proc.kill()
+    except (ProcessLookupError, PermissionError):
+        proc.kill()
+    proc.wait()
+
+
+def _tail(path: Path, n: int = 3000) -> str:
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return ""
+    return text[-n:]
+
+
+def _missing_result(info: dict[str, Any], status: str, message: str) -> dict[str, Any]:
+    return {
+        "nodeid": info["nodeid"],
+        "status": status,
+        "score": 0.0,
+        "max_score": float(info["points"]),
+        "message": message,
+        "output": "",
+        "duration": 0.0,
+    }
+
+
+def _run(root: Path, job_dirs: list[Path], timeout: float) -> tuple[dict, dict, list[str]]:
+    """Run the child (again, after a crash or a kill) until every collected test has a result."""
+    ini = root / "pytest.ini"
+    ini.write_text(
+        "[pytest]\naddopts =\npython_files = test_*.py\n"
+        "markers =\n    points(n, timeout=None): points a graded exercise test is worth\n",
+        encoding="utf-8",
+    )
+    tests: dict[str, dict[str, Any]] | None = None
+    results: dict[str, dict[str, Any]] = {}
+    problems: list[str] = []
+    env = _child_env()
+    attempt = 0
+    while True:
+        attempt += 1
+        events_path = root / f"events_{attempt}.jsonl"
+        skip_path = root / f"skip_{attempt}.json"
+        log_path = root / f"child_{attempt}.log"
+        skip_path.write_text(json.dumps(sorted(results)), encoding="utf-8")
+        cmd = [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-c",
+            str(ini),
+            "--rootdir",
+            str(root),
+            "-p",
+            "auvlab.grading.plugin",
+            "-p",
+            "no:cacheprovider",
+            "--import-mode=importlib",
+            "-q",
+            "--no-header",
+            "-W",
+            "ignore::pytest.PytestAssertRewriteWarning",
+            "--auvlab-events",
+            str(events_path),
+            "--auvlab-timeout",
+            repr(float(timeout)),
+            "--auvlab-skip",
+            str(skip_path),
+            *[str(d) for d in job_dirs],
+        ]
+        reader = _EventReader(events_path)
+        current: dict[str, Any] | None = None
+        importing: str | None = None
+        collected = False
+        killed: str | None = None
+        n_before = len(results)
+        started = time.monotonic()
+        with open(log_path, "wb") as log:
+            proc = subprocess.Popen(
+                cmd,
+                cwd=root,
+                env=env,
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=(os.name == "posix"),
+            )
+            try:
+                while True:
+                    finished = proc.poll() is not None
+                    for ev in reader.read():
+                        kind = ev.get("event")
+                        if kind == "collected":
+                            collected = True
+                            if tests is None:
+                                tests = {t["nodeid"]: t for t in ev["tests"]}
+                        elif kind == "start":
+                            current = {**ev, "t0": time.monotonic()}
+                        elif kind == "result":
+                            results[ev["nodeid"]] = ev
+                            current = None
+                        elif kind == "student_import":
+                            importing = ev["job"] if ev.get("phase") == "begin" else None
+                        elif kind == "collect_error":
+                            problems.append(
+                                f"could not collect {ev.get('nodeid')}:\n{ev.get('message')}"
+                            )
+                    if finished:
+                        break
+                    now = time.monotonic()
+                    if current is not None:
+                        limit = 2.0 * float(current.get("timeout") or timeout) + WATCHDOG_GRACE
+                        if now - current["t0"] > limit:
+                            killed = f"{limit:g}"
+                            _kill(proc)
+                            continue
+                    elif not collected and now - started > COLLECT_TIMEOUT:
+                        _kill(proc)
+                        problems.append(
+                            f"the grading process did not collect the tests within "
+                            f"{COLLECT_TIMEOUT:g} s; its output:\n{_tail(log_path)}"
+                        )
+                        break
+                    time.sleep(_POLL)
+            finally:
+                _kill(proc)
+        rc = proc.returncode
+        if tests is None:
+            if not problems:
+                problems.append(
+                    f"the grading process ended (exit code {rc}) before collecting the tests; "
+                    f"its output:\n{_tail(log_path)}"
+                )
+            return {}, results, problems
+        if current is not None and current["nodeid"] not in results:
+            info = tests[current["nodeid"]]
+            if importing is not None:
+                why = (
+                    f"did not finish within {killed} s, and the grader had to stop it"
+                    if killed
+                    else f"ended the Python process (exit code {rc}: os._exit, a crash in "
+                    "compiled code, or a KeyboardInterrupt)"
+                )
+                for nodeid, other in tests.items():
+                    if other["job"] == importing and nodeid not in results:
+                        results[nodeid] = _missing_result(
+                            other,
+                            "timeout" if killed else "error",
+                            f"importing {STUDENT_FILE} {why}",
+                        )
+            elif killed:
+                results[info["nodeid"]] = _missing_result(
+                    info,
+                    "timeout",
+                    f"took longer than {info['timeout']:g} s, ignored the request to stop, and "
+                    f"was ended by the grader after {killed} s (an endless loop?)",
+                )
+            else:
+                results[info["nodeid"]] = _missing_result(
+                    info,
+                    "error",
+                    f"the Python process ended during this test (exit code {rc}): your code "
+                    "called os._exit(), crashed in compiled code, or raised KeyboardInterrupt",
+                )
+        remaining = [n for n in tests if n not in results]
+        if not remaining:
+            return tests, results, problems
+        if len(results) == n_before or attempt > len(tests) + 2:
+            reason = f"the grading process stopped (exit code {rc}) before running these tests"
+            problems.append(f"{reason}; its output:\n{_tail(log_path)}")
+            for nodeid in remaining:
+                results[nodeid] = _missing_result(tests[nodeid], "error", reason)
+            return tests, results, problems
+
+
+def grade_many(
+    jobs: Sequence[GradingJob], *, timeout: float = DEFAULT_TIMEOUT
+) -> list[GradeReport]:
+    """Grade several (exercise, student module) pairs in one child process.
+
+    Parameters
+    ----------
+    jobs : sequence of GradingJob
+        What to grade.
+    timeout : float
+        Per-test limit [s] (a ``points(n, timeout=...)`` marker overrides it).
+
+    Returns
+    -------
+    reports : list of GradeReport
+        One per job, in order.
+    """
+    if timeout <= 0:
+        raise ConfigurationError(f"timeout: expected a number > 0, got {timeout!r}")
+    t_start = time.monotonic()
+    root = Path(tempfile.mkdtemp(prefix="auvlab-grade-"))
+    try:
+        job_dirs = []
+        for k, job in enumerate(jobs):
+            folder = root / f"j{k:03d}_{job.exercise.name}"
+            folder.mkdir()
+            shutil.copy2(job.exercise.test_file, folder / job.exercise.test_file.name)
+            if job.exercise.data_dir.is_dir():
+                shutil.copytree(job.exercise.data_dir, folder / "data")
+            target = folder / STUDENT_FILE
+            if job.student == REFERENCE:
+                target.write_text(
+                    reference_student_source(reference_table(job.exercise)), encoding="utf-8"
+                )
+            else:
+                shutil.copyfile(job.student, target)
+            job_dirs.append(folder)
+        tests, results, problems = _run(root, job_dirs, timeout)
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+    elapsed = time.monotonic() - t_start
+    reports = []
+    for job, folder in zip(jobs, job_dirs, strict=True):
+        items = []
+        for nodeid, info in tests.items():
+            if info["job"] != folder.name:
+                continue
+            res = results.get(nodeid) or _missing_result(info, "error", "no result")
+            items.append(
+                TestResult(
+                    name=info["name"],
+                    status=res["status"],
+                    score=float(res["score"]),
+                    max_score=float(res["max_score"]),
+                    message=res.get("message", ""),
+                    output=res.get("output", ""),
+                    duration=float(res.get("duration", 0.0)),
+                    description=info.get("description", ""),
+                    nodeid=nodeid.split("/", 1)[-1],
+                    points_declared=bool(info.get("points_declared", False)),
+                )
+            )
+        who = (
+            "reference solution (the auvlab library)"
+            if job.student == REFERENCE
+            else str(_display_path(Path(job.student)))
+        )
+        if job.label:
+            who = f"{job.label}: {who}"
+        own = [p for p in problems if folder.name in p or not any(d.name in p for d in job_dirs)]
+        reports.append(
+            GradeReport(
+                exercise=job.exercise.name,
+                student=who,
+                tests=tuple(items),
+                execution_time=elapsed if len(jobs) == 1 else sum(t.duration for t in items),
+                problems=tuple(own) if (own or items) else ("no graded tests were collected",),
+            )
+        )
+    return reports
+
+
+def _display_path(path: Path) -> Path:
+    try:
+        return path.resolve().relative_to(Path.cwd().resolve())
+    except ValueError:
+        return path
+
+
+def grade(
+    exercise: str | os.PathLike[str] | Exercise,
+    student: str | os.PathLike[str] | None = None,
+    *,
+    exercises_dir: str | os.PathLike[str] | None = None,
+    timeout: float = DEFAULT_TIMEOUT,
+    json_path: str | os.PathLike[str] | None = None,
+) -> GradeReport:
+    """Grade a ``student.py`` against an exercise's tests and return the report.
+
+    Parameters
+    ----------
+    exercise : str, path or Exercise
+        ``"ex01"``, ``"ex01_kinematics"``, ``"1"`` or the exercise folder.
+    student : path or "reference", optional
+        The ``student.py`` (or a folder holding one) to grade; default the exercise's own
+        ``student.py``; ``"reference"`` grades the library's answers.
+    exercises_dir : path, optional
+        Where the exercises are (default: searched from the current directory upwards).
+    timeout : float
+        Per-test limit [s].
+    json_path : path, optional
+        Also write Gradescope's ``results.json`` there.
+
+    Returns
+    -------
+    report : GradeReport
+        ``print(report)`` shows the score table.
+
+    Examples
+    --------
+    >>> report = grade("ex01", student="reference")
+    >>> report.counts()["passed"] == len(report.tests)
+    True
+    """
+    ex = exercise if isinstance(exercise, Exercise) else find_exercise(exercise, exercises_dir)
+    job = GradingJob(ex, _resolve_student(ex, student))
+    (report,) = grade_many([job], timeout=timeout)
+    if json_path is not None:
+        report.write_json(json_path)
+    return report
+
+
+def check(
+    exercise: str | os.PathLike[str] | Exercise,
+    student: str | os.PathLike[str] | None = None,
+    **kwargs: Any,
+) -> GradeReport:
+    """Grade and print the score table: the notebook one-liner ``auv.grading.check("ex01")``.
+
+    Takes the arguments of :func:`grade`. The student's module is imported fresh in a separate
+    process, so edits to ``student.py`` count without restarting the kernel.
+
+    Examples
+    --------
+    >>> check("ex01", student="reference")  # doctest: +ELLIPSIS
+    ex01_kinematics   (graded reference solution (the auvlab library))
+    ...
+    All tests passed.
+    GradeReport(exercise='ex01_kinematics', score=..., max_score=...)
+    """
+    report = grade(exercise, student, **kwargs)
+    print(report.table())
+    return report

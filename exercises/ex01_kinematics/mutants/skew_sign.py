@@ -1,0 +1,17 @@
+"""S(a) with the signs swapped (S(a)ᵀ = −S(a)): S(a) b gives b × a instead of a × b."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auvlab.kinematics import euler_rate_matrix, kinematics_jacobian
+
+__all__ = ["euler_rate_matrix", "kinematics_jacobian", "skew"]
+
+CAUGHT_BY = ["test_skew_matrix", "test_skew_is_cross_product"]
+
+
+def skew(a):
+    """The transposed cross-product matrix."""
+    a1, a2, a3 = np.asarray(a, dtype=float)
+    return np.array([[0.0, a3, -a2], [-a3, 0.0, a1], [a2, -a1, 0.0]])
