@@ -37,7 +37,9 @@ from .vehicles.npsauv import NPSAUV
 
 __all__ = ["LinearMPC", "MPCConfig", "MPCController", "StepInfo"]
 
-_MOVE_TOL = 1e-9  # a solver move outside a hard limit by more than this is a failure
+_MOVE_TOL = 1e-9
+"""A solver move outside a hard limit by more than this fraction of the input's per-step rate
+limit (the QP variable scale) is a failure; smaller excursions are clipped away."""
 
 
 @dataclass(frozen=True)
@@ -48,7 +50,7 @@ class StepInfo:
     ----------
     status : str
         The QP status (:class:`auvlab.qp.QPResult`), or "move_violates_limits" when a "solved"
-        move broke a hard input/rate limit by more than 1e-9.
+        move broke a hard input/rate limit by more than 1e-9 of the input's per-step rate limit.
     success : bool
         True when the QP's own move was applied.
     fallback : str or None
@@ -337,6 +339,7 @@ class _RecedingHorizon:
         Pk, terminal = self._terminal(F, G)
         qp = self.builder.build(X_free, S, self.x_ref, u_prev, P=Pk)
         lo, hi = self.builder.first_move_bounds(u_prev)
+        tol = _MOVE_TOL * self.builder.scale_u
         t1 = time.perf_counter()
         res: QPResult = self.solver.solve(qp)
         t2 = time.perf_counter()
@@ -349,7 +352,7 @@ class _RecedingHorizon:
         if res.success:
             du_plan = res.du.reshape(Nc, nu)
             move = du_plan[0]
-            if np.any(move < lo - _MOVE_TOL) or np.any(move > hi + _MOVE_TOL):
+            if np.any(move < lo - tol) or np.any(move > hi + tol):
                 status = "move_violates_limits"
             else:
                 du_plan = du_plan.copy()
@@ -358,7 +361,7 @@ class _RecedingHorizon:
         if success:
             self._plan = du_plan[1:].copy()
         else:
-            shifted = self._shifted_plan(lo, hi)
+            shifted = self._shifted_plan(lo, hi, tol)
             if shifted is not None:
                 fallback = "shifted_plan"
                 du_plan = np.zeros((Nc, nu))
@@ -388,13 +391,13 @@ class _RecedingHorizon:
         )
         return u_new, info
 
-    def _shifted_plan(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray | None:
+    def _shifted_plan(self, lo: np.ndarray, hi: np.ndarray, tol: np.ndarray) -> np.ndarray | None:
         """The rest of the previous plan, if it exists and its next move is within the limits."""
         prev = self._plan
         if prev is None or prev.shape[0] == 0:
             return None
         move = prev[0]
-        if np.any(move < lo - _MOVE_TOL) or np.any(move > hi + _MOVE_TOL):
+        if np.any(move < lo - tol) or np.any(move > hi + tol):
             return None
         out = prev.copy()
         out[0] = np.clip(move, lo, hi)

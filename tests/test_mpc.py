@@ -7,6 +7,7 @@ import control as ct
 import numpy as np
 import pytest
 import scipy.optimize
+from threadpoolctl import threadpool_limits
 
 from auvlab.conventions import INPUTS, STATES
 from auvlab.exceptions import ConfigurationError, InfeasibleError, UnitError
@@ -259,15 +260,18 @@ def test_auv_single_step_respects_limits_and_agrees_with_daqp(paper_start, Np, P
     assert info.max_violation <= 1e-8
 
 
-def test_auv_short_closed_loop_agrees_with_daqp_every_step(paper_start):
+@pytest.mark.parametrize(("Np", "Nc"), [(10, 6), (20, None)])
+def test_auv_short_closed_loop_agrees_with_daqp_every_step(paper_start, Np, Nc):
     """40 samples of the nonlinear closed loop; at every one the applied move equals DAQP's."""
     x, u_prev = paper_start
-    mpc, ref = paper_controller(10, Nc=6), paper_controller(10, Nc=6, solver="daqp")
+    mpc, ref = paper_controller(Np, Nc=Nc), paper_controller(Np, Nc=Nc, solver="daqp")
     worst = 0.0
     for _ in range(40):
-        u, info = mpc.step(x, u_prev)
-        u_d, info_d = ref.step(x, u_prev)
-        assert info.success and info_d.success
+        with threadpool_limits(1):  # 2 OpenBLAS threads made each step ~15x slower under load
+            u, info = mpc.step(x, u_prev)
+            u_d, info_d = ref.step(x, u_prev)
+        assert info.success and info_d.success, (info.status, info_d.status)
+        assert info.fallback is None
         check_hard_limits(u, u_prev)
         worst = max(worst, float(np.max(np.abs(u - u_d))))  # RPM and rad
         x, u_prev = rk4_step(x, u, 0.25, mpc.vehicle, 5), u
