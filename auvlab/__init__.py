@@ -7,7 +7,7 @@ Constraints Using Model Predictive Control*, on the Healey–Lienard vehicle (Fo
 
 from __future__ import annotations
 
-from . import exceptions, grading
+from . import exceptions, grading, plotting
 from .conventions import (
     INPUT_UNITS,
     INPUTS,
@@ -52,6 +52,7 @@ from .prediction import (
 )
 from .qp import CondensedQP, CondensedQPBuilder, QPResult, QPSolver, build_condensed_qp
 from .rigid_body import inertia_tensor, rigid_body_coriolis, rigid_body_mass_matrix
+from .simulate import ClosedLoopResult, rk4_step, simulate_closed_loop, simulate_open_loop
 from .vehicles import (
     NPSAUV,
     crossflow_forces,
@@ -75,6 +76,7 @@ __all__ = [
     "STATE_UNITS",
     "AffineModel",
     "AuvlabError",
+    "ClosedLoopResult",
     "CondensedQP",
     "CondensedQPBuilder",
     "ConfigurationError",
@@ -114,13 +116,17 @@ __all__ = [
     "kinematics_jacobian",
     "linearize",
     "mass_matrix",
+    "plotting",
     "prediction_matrices",
     "propulsion_control_forces",
     "receding_horizon_gains",
     "restoring_forces",
     "rigid_body_coriolis",
     "rigid_body_mass_matrix",
+    "rk4_step",
     "rotation_zyx",
+    "simulate_closed_loop",
+    "simulate_open_loop",
     "skew",
     "state_derivative",
     "state_derivative_batch",

@@ -1,0 +1,126 @@
+"""Plant integration and closed-loop bookkeeping, checked against scipy's solve_ivp."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import auvlab as auv
+from auvlab.simulate import rk4_step
+
+
+def _ivp_step(x, u, dt, vehicle):
+    sol = solve_ivp(
+        lambda t, s: auv.state_derivative(s, u, vehicle),
+        (0.0, dt),
+        x,
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+    )
+    return sol.y[:, -1]
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return auv.NPSAUV()
+
+
+def _pitched_state(vehicle):
+    x, u = auv.trim(vehicle, 0.5, 10.0)
+    x[auv.StateIdx.THETA] = np.deg2rad(10.0)
+    x[auv.StateIdx.Q] = 0.02
+    x[auv.StateIdx.W] = 0.05
+    u[auv.InputIdx.DELTA_S] = np.deg2rad(5.0)
+    u[auv.InputIdx.N] = 900.0
+    return x, u
+
+
+def test_rk4_matches_solve_ivp_on_a_manoeuvre(vehicle):
+    x, u = _pitched_state(vehicle)
+    exact = _ivp_step(x, u, 0.25, vehicle)
+    err5 = np.max(np.abs(rk4_step(x, u, 0.25, vehicle, substeps=5) - exact))
+    err1 = np.max(np.abs(rk4_step(x, u, 0.25, vehicle, substeps=1) - exact))
+    assert err5 < 1e-9
+    # fourth order: 5x smaller steps cut the error by roughly 5^4 (allow a wide margin)
+    assert err1 / err5 > 50.0
+
+
+def test_rk4_is_not_forward_euler(vehicle):
+    x, u = _pitched_state(vehicle)
+    exact = _ivp_step(x, u, 0.25, vehicle)
+    euler = x + 0.25 * auv.state_derivative(x, u, vehicle)
+    assert np.max(np.abs(rk4_step(x, u, 0.25, vehicle) - exact)) < 1e-3 * np.max(
+        np.abs(euler - exact)
+    )
+
+
+class _Scripted:
+    """A controller that replays a fixed input sequence (to test the loop's bookkeeping)."""
+
+    def __init__(self, vehicle, inputs, dt=0.25):
+        self.vehicle, self.inputs, self.dt, self.k = vehicle, inputs, dt, 0
+        self.seen = []
+
+    def step(self, x, u_prev):
+        self.seen.append((x.copy(), u_prev.copy()))
+        u = self.inputs[:, self.k]
+        self.k += 1
+        return u, {"k": self.k}
+
+
+def test_closed_loop_bookkeeping_and_reintegration(vehicle, tmp_path):
+    x0, u0 = _pitched_state(vehicle)
+    rng = np.random.default_rng(7)
+    n = 12
+    inputs = np.tile(u0[:, None], (1, n))
+    inputs[auv.InputIdx.N] += rng.uniform(-50, 50, n)
+    inputs[auv.InputIdx.DELTA_S] += rng.uniform(-0.05, 0.05, n)
+    ctrl = _Scripted(vehicle, inputs)
+    res = auv.simulate_closed_loop(ctrl, x0, u0, n * 0.25, label="scripted")
+    assert res.x.shape == (12, n + 1) and res.u.shape == (5, n) and res.t.shape == (n + 1,)
+    np.testing.assert_allclose(res.u, inputs)
+    # the controller saw x_k and u_{k-1}
+    np.testing.assert_allclose(ctrl.seen[0][1], u0)
+    np.testing.assert_allclose(ctrl.seen[3][1], inputs[:, 2])
+    np.testing.assert_allclose(ctrl.seen[3][0], res.x[:, 3])
+    # logged states are what the plant does: re-integrate the logged inputs independently
+    x = x0.copy()
+    for k in range(n):
+        x = _ivp_step(x, res.u[:, k], 0.25, vehicle)
+        np.testing.assert_allclose(res.x[:, k + 1], x, rtol=0, atol=1e-8)
+    # CSV: header, one row per sample, inputs empty on the last row
+    path = res.to_csv(tmp_path / "traj.csv")
+    rows = list(csv.reader(path.open()))
+    assert rows[0] == ["t", *auv.STATES, *auv.INPUTS]
+    assert len(rows) == n + 2
+    np.testing.assert_allclose([float(v) for v in rows[5][1:13]], res.x[:, 4])
+    np.testing.assert_allclose([float(v) for v in rows[5][13:]], res.u[:, 4])
+    assert rows[-1][13:] == [""] * 5
+
+
+def test_open_loop_validates_its_arguments(vehicle):
+    x0, _ = auv.trim(vehicle, 1.0, 10.0)
+    with pytest.raises(auv.DimensionError, match=r"u: expected shape \(5, \?\)"):
+        auv.simulate_open_loop(vehicle, x0, np.ones((4, 3)), 0.25)
+    with pytest.raises(auv.ConfigurationError, match="dt: expected a number > 0, got -0.25"):
+        auv.simulate_open_loop(vehicle, x0, np.ones((5, 3)), -0.25)
+    with pytest.raises(auv.NonFiniteError, match="'theta'"):
+        bad = x0.copy()
+        bad[auv.StateIdx.THETA] = np.nan
+        auv.simulate_open_loop(vehicle, bad, np.ones((5, 3)), 0.25)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_nonfinite_plant_state_stops_the_run(vehicle):
+    x0, u0 = auv.trim(vehicle, 1.0, 10.0)
+
+    class _Wild(_Scripted):
+        def step(self, x, u_prev):
+            return np.array([0.0, 0.0, 0.0, 0.0, np.inf]), None
+
+    with pytest.raises(auv.NonFiniteError, match="non-finite at t = 0.25 s"):
+        auv.simulate_closed_loop(_Wild(vehicle, None), x0, u0, 1.0)
