@@ -18,7 +18,6 @@ ex01_kinematics: 31 / 31 points
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -122,29 +121,65 @@ def _cmd_grade(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------------------------------------
 # auvlab paper
-#
-# The paper's scenario lives in auvlab.paper. That module registers its own subcommand by
-# defining ``add_cli_parser(subparsers)``, which must call ``subparsers.add_parser("paper", ...)``
-# and ``set_defaults(func=<callable(args) -> int>)``. Until it exists, ``auvlab paper`` explains
-# that it is not available instead of failing with "invalid choice".
 
 
 def _add_paper_parser(subparsers: Any) -> None:
-    if importlib.util.find_spec("auvlab.paper") is not None:
-        from . import paper  # type: ignore[attr-defined]
+    p = subparsers.add_parser(
+        "paper",
+        help="reproduce the paper's closed loop: Figs. 3-7, trajectories and a summary",
+        description=(
+            "Simulate the paper's constrained MPC speed controller on the nonlinear vehicle for "
+            "each horizon (defaults: auvlab.paper.PaperScenario) and write DIR/fig3_speed.png ... "
+            "fig7_depth.png, DIR/trajectory_Np{N}.csv and DIR/summary.json, then print a summary "
+            "table."
+        ),
+    )
+    p.add_argument("--out", metavar="DIR", default="results", help="output folder (results)")
+    p.add_argument(
+        "--horizons", metavar="N", type=int, nargs="+", help="prediction horizons (5 10 20 40)"
+    )
+    p.add_argument("--t-final", metavar="S", type=float, help="simulated time in s (240)")
+    p.add_argument(
+        "--q-reading",
+        choices=("rates+pitch", "literal", "motions_rotations"),
+        help="how the paper's six weights map onto the states (rates+pitch)",
+    )
+    p.add_argument(
+        "--vehicle-variant", choices=("corrected", "mss"), help="vehicle model (corrected)"
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_paper)
 
-        register = getattr(paper, "add_cli_parser", None)
-        if register is not None:
-            register(subparsers)
-            return
-    p = subparsers.add_parser("paper", help="reproduce the paper's figures (not available)")
-    p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
-    p.set_defaults(func=_cmd_paper_unavailable)
 
+def _cmd_paper(args: argparse.Namespace) -> int:
+    import dataclasses
 
-def _cmd_paper_unavailable(args: argparse.Namespace) -> int:
-    print("auvlab paper: not available in this version of auvlab (no auvlab.paper module)")
-    return 2
+    from . import paper
+    from .exceptions import ConfigurationError
+
+    changes: dict[str, Any] = {}
+    if args.horizons is not None:
+        bad = [n for n in args.horizons if n < 1]
+        if bad:
+            raise ConfigurationError(f"--horizons: expected integers >= 1, got {bad}")
+        changes["horizons"] = tuple(args.horizons)
+    if args.t_final is not None:
+        if not args.t_final > 0:
+            raise ConfigurationError(f"--t-final: expected seconds > 0, got {args.t_final:g}")
+        changes["t_final"] = args.t_final
+    if args.q_reading is not None:
+        changes["q_reading"] = args.q_reading
+    if args.vehicle_variant is not None:
+        changes["vehicle_variant"] = args.vehicle_variant
+    scenario = dataclasses.replace(paper.PaperScenario(), **changes)
+    result = paper.run(scenario, progress=not args.no_progress)
+    written = paper.write_outputs(result, args.out)
+    print(result.table())
+    print(f"wrote {len(written)} files to {args.out}/")
+    failures = sum(s["qp_failures"] for s in result.summary.values())
+    if failures:
+        print(f"note: {failures} QP failures (fallback applied; see summary.json)")
+    return 0
 
 
 # ---------------------------------------------------------------------------------------------

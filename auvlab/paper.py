@@ -1,0 +1,394 @@
+"""The paper's scenario as data, and the run that reproduces its Figs. 3–7.
+
+Ghenaati & Aghaei (2016) leave several choices open or print them inconsistently. Every choice
+auvlab makes is a field of :class:`PaperScenario`, listed here with the reason:
+
+1. **Vehicle** — the paper delegates the hydrodynamics to Healey & Lienard (1993); auvlab uses that
+   vehicle as coded in Fossen's MSS ``npsauv.m``, with three sign errors of the current MSS file
+   corrected (``vehicle_variant="corrected"``; ``"mss"`` reproduces the file).
+2. **Inputs** — the paper moves "propeller speed and rudder" while pitch is driven to zero and y, φ
+   stay invariant. The vertical rudder δr has almost no pitch authority and would cause sway, so
+   the "rudder" is read as the **stern plane δs** (``inputs=("n", "delta_s")``); the other planes
+   are held at zero. ``inputs=("n", "delta_r")`` is the literal reading.
+3. **Limits (Table 2)** — planes ±30°, |Δδ| ≤ 4°/s; 0 ≤ n ≤ 1800 RPM, |Δn| ≤ 40 RPM/s (per
+   *second*: 1° and 10 RPM per 0.25 s step); pitch ±30°; "depth interaction 11" read as z ≤ 11 m
+   (1 m below the 10 m operating depth). Input and rate limits are hard; the pitch and depth bounds
+   are **soft** (one slack, exact penalty ``penalty``): with hard output bounds the QP becomes
+   infeasible at short horizons.
+4. **Weights** — the paper's Q = [400, 100, 10, 1, 400, 500] has 6 entries for 12 states. Read on
+   [u, v, w, p, q, r] alone (``q_reading="literal"``) it leaves the pitch angle unregulated, and the
+   vehicle pitches away (tested in ``tests/test_paper.py``). The paper's text says pitch, roll and
+   yaw "are expected to reach zero", so the default ``q_reading="rates+pitch"`` keeps the six
+   weights on [u, v, w, p, q, r] and adds ``theta_weight`` = 400 per rad² on θ. The third reading,
+   ``"motions_rotations"``, puts the six on [u, v, w, φ, θ, ψ]. Positions are not weighted
+   (x → 200 m would fight the constant speed; depth is held by its bound).
+5. **R = [0.1, 0.01]** has no units; auvlab reads 0.1 per deg² on Δδs and 0.01 per RPM² on Δn, so
+   that the two per-step rate limits (1° and 10 RPM) cost the same order.
+6. **X_M = [200, 0, 10, 1, 0, …]** is in the paper's order [x, y, z, u, v, w, …]: u = 1 m/s at
+   10 m depth; the weighted states' references are 1 m/s and zero.
+7. **Terminal weight** P = Q (``terminal="Q"``); ``"dare"`` is offered as an option (notebook 09).
+8. **Initial state** — "unfavourable": slow and pitched, u₀ = 0.5 m/s, θ₀ = 10°, z₀ = 10 m, the
+   propeller at the trim speed for u₀ and the planes at zero.
+9. **Duration** — the vehicle (5.4 t, thrust ∝ n², 40 RPM/s) is slow: 240 s (960 steps).
+10. **Horizons** — Np ∈ {5, 10, 20, 40} with Nc = Np; Δt = 0.25 s (the paper's 250 ms).
+
+Examples
+--------
+>>> sc = PaperScenario()
+>>> sc.inputs, sc.dt, sc.n_steps
+(('n', 'delta_s'), 0.25, 960)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from ._validation import check_choice, check_int, check_positive
+from .conventions import INPUTS, STATES, StateIdx
+from .exceptions import ConfigurationError
+from .model import trim
+from .mpc import MPCController
+from .simulate import ClosedLoopResult, simulate_closed_loop
+from .vehicles.npsauv import NPSAUV
+
+__all__ = [
+    "PAPER_Q",
+    "Q_READINGS",
+    "PaperRun",
+    "PaperScenario",
+    "run",
+    "summarize",
+    "write_outputs",
+]
+
+PAPER_Q = (400.0, 100.0, 10.0, 1.0, 400.0, 500.0)
+"""The paper's six state weights, as printed."""
+
+Q_READINGS = ("rates+pitch", "literal", "motions_rotations")
+"""How the six weights map onto the 12 states (see the module docstring, item 4)."""
+
+_Q_TARGETS = {
+    "rates+pitch": ("u", "v", "w", "p", "q", "r"),
+    "literal": ("u", "v", "w", "p", "q", "r"),
+    "motions_rotations": ("u", "v", "w", "phi", "theta", "psi"),
+}
+
+
+@dataclass(frozen=True)
+class PaperScenario:
+    """Every setting of the paper reproduction (defaults = auvlab's reading; see module docs).
+
+    Angles carry ``_deg`` in their names (the paper's Table 2 is in degrees); they are converted
+    to radians when the controller is built.
+    """
+
+    vehicle_variant: str = "corrected"
+    inputs: tuple[str, ...] = ("n", "delta_s")
+    dt: float = 0.25
+    horizons: tuple[int, ...] = (5, 10, 20, 40)
+    t_final: float = 240.0
+    speed_ref: float = 1.0
+    depth_ref: float = 10.0
+    q_reading: str = "rates+pitch"
+    q_weights: tuple[float, ...] = PAPER_Q
+    theta_weight: float = 400.0
+    r_plane_per_deg2: float = 0.1
+    r_n_per_rpm2: float = 0.01
+    plane_limit_deg: float = 30.0
+    plane_rate_deg_per_s: float = 4.0
+    n_min_rpm: float = 0.0
+    n_max_rpm: float = 1800.0
+    n_rate_rpm_per_s: float = 40.0
+    pitch_limit_deg: float = 30.0
+    depth_max: float = 11.0
+    soft_state_bounds: bool = True
+    penalty: float = 1e5
+    terminal: str = "Q"
+    u_initial: float = 0.5
+    theta_initial_deg: float = 10.0
+    z_initial: float = 10.0
+    substeps: int = 5
+    solver: str = "proxsuite"
+    settle_band: float = 0.01
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        check_choice(self.vehicle_variant, "vehicle_variant", ("corrected", "mss"))
+        check_choice(self.q_reading, "q_reading", Q_READINGS)
+        check_positive(self.dt, "dt")
+        check_positive(self.t_final, "t_final")
+        if len(self.q_weights) != 6:
+            raise ConfigurationError(
+                f"q_weights: expected 6 weights (the paper's Q), got {len(self.q_weights)}"
+            )
+        if not self.horizons:
+            raise ConfigurationError("horizons: expected at least one horizon, got none")
+        for Np in self.horizons:
+            check_int(Np, "horizons", minimum=1)
+        for name in self.inputs:
+            if name not in INPUTS:
+                raise ConfigurationError(
+                    f"inputs: unknown name {name!r}; expected names from {list(INPUTS)}"
+                )
+
+    @property
+    def n_steps(self) -> int:
+        """Number of samples simulated."""
+        return round(self.t_final / self.dt)
+
+    def vehicle(self) -> NPSAUV:
+        """The vehicle model (plant and prediction model)."""
+        return NPSAUV(self.vehicle_variant)
+
+    def reference(self) -> np.ndarray:
+        """X_M as an auvlab state vector: u = speed_ref at depth_ref, everything else zero."""
+        x = np.zeros(len(STATES))
+        x[StateIdx.U] = self.speed_ref
+        x[StateIdx.Z] = self.depth_ref
+        return x
+
+    def state_weights(self) -> dict[str, float]:
+        """Q by state name (the paper's six weights placed by ``q_reading``)."""
+        Q = dict(zip(_Q_TARGETS[self.q_reading], self.q_weights, strict=True))
+        if self.q_reading == "rates+pitch":
+            Q["theta"] = self.theta_weight
+        return Q
+
+    def move_weights(self) -> dict[str, float]:
+        """R by input name, per rad² (planes) and per RPM² (propeller)."""
+        per_rad2 = self.r_plane_per_deg2 * (180.0 / math.pi) ** 2
+        return {name: (self.r_n_per_rpm2 if name == "n" else per_rad2) for name in self.inputs}
+
+    def initial_condition(self) -> tuple[np.ndarray, np.ndarray]:
+        """(x0, u_{−1}): trim at ``u_initial`` and ``z_initial``, then pitched by θ₀."""
+        x0, u0 = trim(self.vehicle(), self.u_initial, self.z_initial)
+        x0 = x0.copy()
+        x0[StateIdx.THETA] = math.radians(self.theta_initial_deg)
+        return x0, u0
+
+    def controller(self, Np: int) -> MPCController:
+        """The MPC for horizon ``Np`` (Nc = Np)."""
+        plane = math.radians(self.plane_limit_deg)
+        plane_rate = math.radians(self.plane_rate_deg_per_s)
+        bounds = {
+            name: ((self.n_min_rpm, self.n_max_rpm) if name == "n" else (-plane, plane))
+            for name in self.inputs
+        }
+        rates = {
+            name: (self.n_rate_rpm_per_s if name == "n" else plane_rate) for name in self.inputs
+        }
+        pitch = math.radians(self.pitch_limit_deg)
+        return MPCController(
+            self.vehicle(),
+            inputs=self.inputs,
+            Np=Np,
+            dt=self.dt,
+            Q=self.state_weights(),
+            R=self.move_weights(),
+            P=self.terminal,
+            x_ref=self.reference(),
+            input_bounds=bounds,
+            rate_bounds_per_s=rates,
+            state_bounds={"theta": (-pitch, pitch), "z": (None, self.depth_max)},
+            soft=self.soft_state_bounds,
+            penalty=self.penalty,
+            solver=self.solver,
+        )
+
+
+@dataclass(frozen=True)
+class PaperRun:
+    """The closed loops of one scenario: ``results[Np]`` and ``summary[Np]``."""
+
+    scenario: PaperScenario
+    results: dict[int, ClosedLoopResult]
+    summary: dict[int, dict[str, Any]]
+
+    def table(self) -> str:
+        """The summary as a fixed-width text table."""
+        cols = [
+            ("Np", "{:>4d}", "Np"),
+            ("final u [m/s]", "{:>13.4f}", "final_speed"),
+            ("settle [s]", "{:>10}", "settling_time"),
+            ("overshoot [%]", "{:>13.2f}", "overshoot_percent"),
+            ("max |θ| [deg]", "{:>13.2f}", "max_abs_pitch_deg"),
+            ("max z [m]", "{:>9.3f}", "max_depth"),
+            ("slack", "{:>9.2e}", "max_slack"),
+            ("QP fail", "{:>7d}", "qp_failures"),
+            ("step med/max [ms]", "{:>17}", "_timing"),
+        ]
+        lines = ["  ".join(c[0] for c in cols)]
+        for Np, s in self.summary.items():
+            row = []
+            for _, fmt, key in cols:
+                if key == "Np":
+                    val: Any = Np
+                elif key == "settling_time":
+                    val = "—" if s[key] is None else f"{s[key]:.2f}"
+                elif key == "_timing":
+                    val = f"{s['step_time_median_ms']:.2f} / {s['step_time_max_ms']:.1f}"
+                else:
+                    val = s[key]
+                row.append(fmt.format(val))
+            lines.append("  ".join(row))
+        return "\n".join(lines)
+
+
+def _settling_time(t: np.ndarray, y: np.ndarray, ref: float, band: float) -> float | None:
+    outside = np.flatnonzero(np.abs(y - ref) > band * abs(ref))
+    if outside.size == 0:
+        return 0.0
+    last = outside[-1]
+    return None if last + 1 >= t.size else float(t[last + 1])
+
+
+def summarize(result: ClosedLoopResult, scenario: PaperScenario) -> dict[str, Any]:
+    """Performance and constraint figures of one closed loop (physical units).
+
+    Violations are measured on the logged trajectory (0 when a bound holds); rate violations
+    compare |u_k − u_{k−1}| with the per-step limit, u_{−1} included.
+    """
+    u_speed = result.state("u")
+    theta = result.state("theta")
+    z = result.state("z")
+    u_init = scenario.u_initial
+    ref = scenario.speed_ref
+    step = ref - u_init
+    overshoot = 100.0 * max(0.0, float(np.max((u_speed - ref) * np.sign(step)))) / abs(step)
+    _, u_prev0 = scenario.initial_condition()
+    applied = np.hstack([u_prev0[:, None], result.u])
+    moves = np.diff(applied, axis=1)
+    plane = math.radians(scenario.plane_limit_deg)
+    viol: dict[str, float] = {}
+    for name in scenario.inputs:
+        i = INPUTS.index(name)
+        if name == "n":
+            lo, hi, rate = scenario.n_min_rpm, scenario.n_max_rpm, scenario.n_rate_rpm_per_s
+        else:
+            lo, hi, rate = -plane, plane, math.radians(scenario.plane_rate_deg_per_s)
+        vals = result.u[i]
+        viol[f"{name}_bounds"] = float(max(0.0, np.max(vals - hi), np.max(lo - vals)))
+        viol[f"{name}_rate"] = float(max(0.0, np.max(np.abs(moves[i]) - rate * scenario.dt)))
+    pitch = math.radians(scenario.pitch_limit_deg)
+    viol["pitch_bounds_rad"] = float(max(0.0, np.max(np.abs(theta) - pitch)))
+    viol["depth_max_m"] = float(max(0.0, np.max(z - scenario.depth_max)))
+    infos = result.info
+    totals = np.array([i.timings["total"] for i in infos]) if infos else np.zeros(1)
+    settle = _settling_time(result.t, u_speed, ref, scenario.settle_band)
+    return {
+        "final_speed": float(u_speed[-1]),
+        "settling_time": settle,
+        "overshoot_percent": overshoot,
+        "max_abs_pitch_deg": float(np.rad2deg(np.max(np.abs(theta)))),
+        "final_pitch_deg": float(np.rad2deg(theta[-1])),
+        "max_depth": float(np.max(z)),
+        "final_depth": float(z[-1]),
+        "violations": viol,
+        "max_slack": float(max((i.slack for i in infos), default=0.0)),
+        "steps_with_slack": int(sum(i.slack > 1e-9 for i in infos)),
+        "qp_failures": int(sum(not i.success for i in infos)),
+        "fallbacks": {
+            kind: int(sum(i.fallback == kind for i in infos)) for kind in ("shifted_plan", "hold")
+        },
+        "step_time_median_ms": float(1e3 * np.median(totals)),
+        "step_time_max_ms": float(1e3 * np.max(totals)),
+    }
+
+
+def run(
+    scenario: PaperScenario | None = None,
+    *,
+    horizons: tuple[int, ...] | None = None,
+    t_final: float | None = None,
+    progress: bool = False,
+) -> PaperRun:
+    """Simulate the paper's closed loop for each horizon.
+
+    Parameters
+    ----------
+    scenario : PaperScenario, optional
+        Default: ``PaperScenario()``.
+    horizons : tuple of int, optional
+        Override ``scenario.horizons``.
+    t_final : float, optional
+        Override ``scenario.t_final`` [s].
+    progress : bool
+        Show a progress bar per horizon.
+
+    Returns
+    -------
+    PaperRun
+
+    Examples
+    --------
+    >>> r = run(horizons=(10,), t_final=2.0)
+    >>> r.summary[10]["qp_failures"], len(r.results[10].t)
+    (0, 9)
+    """
+    scenario = scenario or PaperScenario()
+    changes: dict[str, Any] = {}
+    if horizons is not None:
+        changes["horizons"] = tuple(horizons)
+    if t_final is not None:
+        changes["t_final"] = t_final
+    if changes:
+        scenario = replace(scenario, **changes)
+    x0, u0 = scenario.initial_condition()
+    results: dict[int, ClosedLoopResult] = {}
+    summary: dict[int, dict[str, Any]] = {}
+    # One BLAS thread: the loop is made of many small matrix operations, for which OpenBLAS's
+    # threads only add synchronisation (multi-threaded expm was measured up to 15x slower here).
+    with threadpool_limits(1):
+        for Np in scenario.horizons:
+            results[Np], summary[Np] = _run_one(scenario, Np, x0, u0, progress)
+    return PaperRun(scenario=scenario, results=results, summary=summary)
+
+
+def _run_one(
+    scenario: PaperScenario, Np: int, x0: np.ndarray, u0: np.ndarray, progress: bool
+) -> tuple[ClosedLoopResult, dict[str, Any]]:
+    res = simulate_closed_loop(
+        scenario.controller(Np),
+        x0,
+        u0,
+        scenario.t_final,
+        substeps=scenario.substeps,
+        progress=progress,
+        label=f"Np = {Np}",
+    )
+    return res, summarize(res, scenario)
+
+
+def write_outputs(paper_run: PaperRun, out_dir: str | Path) -> list[Path]:
+    """Write Figs. 3–7 (PNG), ``trajectory_Np{N}.csv`` and ``summary.json`` into ``out_dir``."""
+    import matplotlib.pyplot as plt
+
+    from .plotting import paper_figures
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    runs = list(paper_run.results.values())
+    for stem, fig in paper_figures(runs).items():
+        path = out / f"{stem}.png"
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        written.append(path)
+    for Np, res in paper_run.results.items():
+        written.append(res.to_csv(out / f"trajectory_Np{Np}.csv"))
+    sc = asdict(paper_run.scenario)
+    payload = {
+        "scenario": sc,
+        "horizons": {str(Np): s for Np, s in paper_run.summary.items()},
+    }
+    path = out / "summary.json"
+    path.write_text(json.dumps(payload, indent=2))
+    written.append(path)
+    return written
