@@ -36,8 +36,8 @@ from functools import cached_property
 
 import numpy as np
 
-from .._validation import check_choice
 from ..rigid_body import inertia_tensor, rigid_body_coriolis_product, rigid_body_mass_matrix
+from ._npsauv_data import PROPELLER_FORMS, VARIANTS, NPSAUVParameters
 
 __all__ = [
     "NPSAUV",
@@ -52,21 +52,13 @@ __all__ = [
     "restoring_forces",
 ]
 
-VARIANTS: tuple[str, ...] = ("corrected", "mss")
-"""Model variants of :class:`NPSAUV`."""
-
-PROPELLER_FORMS: tuple[str, ...] = ("auto", "continuous", "mss")
-"""Ways to evaluate the propeller terms; ``"auto"``: continuous for "corrected", MSS for "mss"."""
-
 
 @dataclass(frozen=True)
-class NPSAUV:
+class NPSAUV(NPSAUVParameters):
     """Parameters of the Healey–Lienard vehicle (MSS ``npsauv``), SI units.
 
-    Every field has the MSS value as default; change one with ``dataclasses.replace``. The
-    hydrodynamic coefficients are non-dimensional (prime system, reference length ``L``, scaled by
-    r2..r5 = ½ρL²..½ρL⁵); a name ending in ``n`` is multiplied by the propeller factor ε, ``db2``
-    belongs to each bow plane.
+    Every field (the table and its units in :mod:`auvlab.vehicles._npsauv_data`, starting with
+    ``variant``) has the MSS value as default; change one with ``dataclasses.replace``.
 
     Parameters
     ----------
@@ -77,141 +69,18 @@ class NPSAUV:
         ``"corrected"`` and ``"mss"`` for ``"mss"``. ``NPSAUV("corrected", propeller_form="mss")``
         is the MSS file with only the three sign errors fixed.
 
+    Raises
+    ------
+    ConfigurationError
+        Unknown variant or form, ``n_strips < 2``, a non-numeric or (L, g, ρ, W, B, H_x, B_x,
+        ``crossflow_eps``) non-positive parameter; ``NonFiniteError`` for a NaN or inf.
+
     Examples
     --------
     >>> v = NPSAUV()
     >>> round(v.mass, 6), v.variant
     (5443.425076, 'corrected')
     """
-
-    variant: str = "corrected"
-    L: float = 5.3  # length and reference length [m]
-    g: float = 9.81  # gravity [m/s²]
-    rho: float = 1025.0  # water density [kg/m³]
-    W: float = 53400.0  # weight [N]
-    B: float = 53400.0  # buoyancy [N]
-    r_g: tuple[float, float, float] = (0.0, 0.0, 0.061)  # centre of gravity [m]
-    r_b: tuple[float, float, float] = (0.0, 0.0, 0.0)  # centre of buoyancy [m]
-    Ix: float = 2038.0  # moments of inertia about the origin [kg·m²]
-    Iy: float = 13587.0
-    Iz: float = 13587.0
-    Ixy: float = -13.58  # products of inertia [kg·m²], entering I_b with a minus sign
-    Iyz: float = -13.58
-    Ixz: float = -13.58
-    Cdy: float = 0.5  # cross-flow drag coefficients [-]
-    Cdz: float = 0.6
-    Hx: float = 0.53  # block-body height and width for cross-flow drag [m]
-    Bx: float = 0.53
-    n_strips: int = 11  # cross-flow stations x_L = −L/2, −L/2 + L/10, …, L/2
-    crossflow_eps: float = 1e-6  # added to the local cross-flow speed [m/s]
-    Cd0: float = 0.00385  # surge drag coefficient [-]
-    prop_ratio: float = 0.012  # η = prop_ratio·n_p/u, n_p in rad/s [m/rad]
-    Ct_coeff: float = 0.008  # C_t = Ct_coeff·L²·η|η|/2 [-]
-    propeller_form: str = "auto"  # "auto" (by variant), "continuous" or "mss": see propeller_terms
-    mss_eps_prop: float = 1e-10  # MSS's divide-by-zero guard (propeller form "mss" only)
-    # surge
-    Xpp: float = 7.0e-3
-    Xqq: float = -1.5e-2
-    Xrr: float = 4.0e-3
-    Xpr: float = 7.5e-4
-    Xudot: float = -7.6e-3
-    Xwq: float = -2.0e-1
-    Xvp: float = -3.0e-3
-    Xvr: float = 2.0e-2
-    Xqds: float = 2.5e-2
-    Xqdb2: float = -1.3e-3
-    Xrdr: float = -1.0e-3
-    Xvv: float = 5.3e-2
-    Xww: float = 1.7e-1
-    Xvdr: float = 1.7e-3
-    Xwds: float = 4.6e-2
-    Xwdb2: float = 0.5e-2
-    Xdsds: float = -1.0e-2
-    Xdrdr: float = -1.0e-2
-    Xqdsn: float = 2.0e-3
-    Xwdsn: float = 3.5e-3
-    Xdsdsn: float = -1.6e-3
-    # sway
-    Ypdot: float = 1.2e-4
-    Yrdot: float = 1.2e-3
-    Ypq: float = 4.0e-3
-    Yqr: float = -6.5e-3
-    Yvdot: float = -5.5e-2
-    Yp: float = 3.0e-3
-    Yr: float = 3.0e-2
-    Yvq: float = 2.4e-2
-    Ywp: float = 2.3e-1
-    Ywr: float = -1.9e-2
-    Yv: float = -1.0e-1
-    Yvw: float = 6.8e-2
-    Ydr: float = 2.7e-2
-    # heave
-    Zqdot: float = -6.8e-3
-    Zpp: float = 1.3e-4
-    Zpr: float = 6.7e-3
-    Zrr: float = -7.4e-3
-    Zwdot: float = -2.4e-1
-    Zq: float = -1.4e-1
-    Zvp: float = -4.8e-2
-    Zvr: float = 4.5e-2
-    Zw: float = -3.0e-1
-    Zvv: float = -6.8e-2
-    Zds: float = -7.3e-2
-    Zdb2: float = -1.3e-2
-    Zqn: float = -2.9e-3
-    Zwn: float = -5.1e-3
-    Zdsn: float = -1.0e-2
-    # roll
-    Kpdot: float = -1.0e-3
-    Krdot: float = -3.4e-5
-    Kpq: float = -6.9e-5
-    Kqr: float = 1.7e-2
-    Kvdot: float = 1.2e-4
-    Kp: float = -1.1e-2
-    Kr: float = -8.4e-4
-    Kvq: float = -5.1e-3
-    Kwp: float = -1.3e-4
-    Kwr: float = 1.4e-2
-    Kv: float = 3.1e-3
-    Kvw: float = -1.9e-1
-    Kdb2: float = 0.0
-    Kpn: float = -5.7e-4
-    Kprop: float = 0.0
-    # pitch
-    Mqdot: float = -1.7e-2
-    Mpp: float = 5.3e-5
-    Mpr: float = 5.0e-3
-    Mrr: float = 2.9e-3
-    Mwdot: float = -6.8e-3
-    Muq: float = -6.8e-2
-    Mvp: float = 1.2e-3
-    Mvr: float = 1.7e-2
-    Muw: float = 1.0e-1
-    Mvv: float = -2.6e-2
-    Mds: float = -4.1e-2
-    Mdb2: float = 3.5e-3
-    Mqn: float = -1.6e-3
-    Mwn: float = -2.9e-3
-    Mdsn: float = -5.2e-3
-    # yaw
-    Npdot: float = -3.4e-5
-    Nrdot: float = -3.4e-3
-    Npq: float = -2.1e-2
-    Nqr: float = 2.7e-3
-    Nvdot: float = 1.2e-3
-    Np: float = -8.4e-4
-    Nr: float = -1.6e-2
-    Nvq: float = -1.0e-2
-    Nwp: float = -1.7e-2
-    Nwr: float = 7.4e-3
-    Nv: float = -7.4e-3
-    Nvw: float = -2.7e-2
-    Ndr: float = -1.3e-2
-    Nprop: float = 0.0
-
-    def __post_init__(self) -> None:
-        check_choice(self.variant, "variant", VARIANTS)
-        check_choice(self.propeller_form, "propeller_form", PROPELLER_FORMS)
 
     @property
     def mass(self) -> float:
