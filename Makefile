@@ -19,12 +19,12 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 lint: $(STAMP)
-	$(BIN)/ruff check auvlab tests exercises benchmarks
-	$(BIN)/ruff format --check auvlab tests benchmarks
+	$(BIN)/ruff check auvlab tests exercises benchmarks scripts
+	$(BIN)/ruff format --check auvlab tests benchmarks scripts
 
 format: $(STAMP)
-	$(BIN)/ruff format auvlab tests benchmarks
-	$(BIN)/ruff check --fix auvlab tests exercises benchmarks
+	$(BIN)/ruff format auvlab tests benchmarks scripts
+	$(BIN)/ruff check --fix auvlab tests exercises benchmarks scripts
 
 test: $(STAMP) lint
 	MPLBACKEND=Agg $(BIN)/python -m pytest tests auvlab notebooks --nbval --nbval-current-env --nbval-sanitize-with notebooks/nbval_sanitize.cfg

@@ -7,8 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from threadpoolctl import threadpool_limits
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+# One BLAS thread for the whole test run: the library works on small matrices, for which
+# OpenBLAS threads only add contention on a shared 2-core machine.
+_BLAS_LIMIT = threadpool_limits(1)
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
