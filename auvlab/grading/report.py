@@ -181,8 +181,9 @@ class GradeReport:
             which = f": {', '.join(funcs)}" if funcs else ""
             lines += [
                 "",
-                f"Not attempted yet ({len(not_attempted)} tests){which} — these functions still "
-                "raise NotImplementedError.",
+                f"Not attempted yet ({len(not_attempted)} test"
+                f"{'' if len(not_attempted) == 1 else 's'}){which} — still raising "
+                "NotImplementedError.",
             ]
         if self.tests and self.score == self.max_score:
             lines += ["", "All tests passed."]

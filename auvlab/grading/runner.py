@@ -60,6 +60,9 @@ WATCHDOG_GRACE = 5.0
 COLLECT_TIMEOUT = 120.0
 """Seconds the child may take to start and collect the tests."""
 
+ENV_KEEP = "AUVLAB_GRADING_KEEP"
+"""Environment variable: if set, the temporary grading folder (logs, events) is kept."""
+
 _POLL = 0.02
 
 
@@ -198,6 +201,7 @@ def _run(root: Path, job_dirs: list[Path], timeout: float) -> tuple[dict, dict, 
             "-p",
             "no:cacheprovider",
             "--import-mode=importlib",
+            "--continue-on-collection-errors",
             "-q",
             "--no-header",
             "-W",
@@ -354,7 +358,10 @@ def grade_many(
             job_dirs.append(folder)
         tests, results, problems = _run(root, job_dirs, timeout)
     finally:
-        shutil.rmtree(root, ignore_errors=True)
+        if os.environ.get(ENV_KEEP):
+            print(f"auvlab.grading: kept the grading folder {root}", file=sys.stderr)
+        else:
+            shutil.rmtree(root, ignore_errors=True)
     elapsed = time.monotonic() - t_start
     reports = []
     for job, folder in zip(jobs, job_dirs, strict=True):
