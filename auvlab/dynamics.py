@@ -11,6 +11,17 @@ computed once per vehicle (a cached property of the frozen parameter dataclass).
 :func:`state_derivative` is the validated public entry point; :func:`state_derivative_batch`
 evaluates many (x, u) pairs at once without checks (vectorized Jacobians, RK4 plants).
 
+Speed: the successive-linearization MPC evaluates f at 2·(12 + 2) perturbed points every sample,
+and with ~40-element arrays the cost is numpy's per-call overhead, not arithmetic. So ν̇ is
+evaluated in a compiled form: apart from the cross-flow strips, every force of
+:mod:`auvlab.vehicles.npsauv` is a fixed linear combination of 44 monomials (products of up to
+three of ν, the planes, the propeller factors of ``propeller_terms``, u², sinθ, cosθ·sinφ,
+cosθ·cosφ). The coefficients, premultiplied by M⁻¹, are recovered once per vehicle by a
+least-squares fit to the explicit force functions at random states, and accepted only if they
+reproduce those functions to round-off (≤ 1e-10 relative per force, typically 1e-15); otherwise
+the explicit functions are used. ν̇ is then three gathers, two products and two small matrix
+products.
+
 Examples
 --------
 >>> import numpy as np, auvlab as auv
@@ -22,13 +33,15 @@ Examples
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from ._validation import as_vector
 from .conventions import INPUTS, N_INPUTS, N_STATES, STATES
 from .exceptions import ConfigurationError
-from .kinematics import kinematics_jacobian
-from .vehicles.npsauv import NPSAUV, forces
+from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
+from .vehicles.npsauv import NPSAUV, crossflow_forces, forces, propeller_terms
 
 __all__ = ["check_vehicle", "state_derivative", "state_derivative_batch"]
 
@@ -99,9 +112,9 @@ def state_derivative(x: object, u: object, vehicle: NPSAUV | None = None) -> np.
     vehicle = check_vehicle(vehicle)
     x = as_vector(x, "x", N_STATES, labels=STATES)
     u = as_vector(u, "u", N_INPUTS, labels=INPUTS)
-    J = kinematics_jacobian(x[:6])
-    nu_dot = vehicle.inverse_mass_matrix @ forces(vehicle, x, u)
-    return np.concatenate([J @ x[6:], nu_dot])
+    if abs(np.cos(x[4])) < THETA_SINGULARITY_MARGIN:
+        euler_rate_matrix(x[3], x[4])  # raises SingularityError naming theta
+    return state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]
 
 
 def state_derivative_batch(X: np.ndarray, U: np.ndarray, vehicle: NPSAUV) -> np.ndarray:
@@ -122,6 +135,10 @@ def state_derivative_batch(X: np.ndarray, U: np.ndarray, vehicle: NPSAUV) -> np.
     Notes
     -----
     Same equations as :func:`state_derivative`; θ = ±90° gives inf/NaN instead of an error.
+    ν̇ comes from the compiled form of the forces (module docstring), equal to
+    ``M⁻¹ @ forces(vehicle, X, U)`` to round-off. The one large product is an ``einsum``: it is a
+    few µs slower than ``@`` but sums each column in the same order for every batch width, so a
+    column agrees with a single evaluation more closely than through BLAS.
 
     Examples
     --------
@@ -132,19 +149,98 @@ def state_derivative_batch(X: np.ndarray, U: np.ndarray, vehicle: NPSAUV) -> np.
     (12, 3)
     """
     X = np.asarray(X, dtype=float)
-    phi, theta, psi = X[3], X[4], X[5]
-    nu = X[6:]
-    u, v, w, p, q, r = nu
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
-    xdot = np.empty(np.broadcast_shapes(X.shape, (N_STATES, *np.shape(U)[1:])))
-    xdot[0] = cp * ct * u + (-sp * cf + cp * st * sf) * v + (sp * sf + cp * cf * st) * w
-    xdot[1] = sp * ct * u + (cp * cf + sf * st * sp) * v + (-cp * sf + st * sp * cf) * w
-    xdot[2] = -st * u + ct * sf * v + ct * cf * w
-    tt = st / ct
-    xdot[3] = p + sf * tt * q + cf * tt * r
-    xdot[4] = cf * q - sf * r
-    xdot[5] = (sf * q + cf * r) / ct
-    xdot[6:] = vehicle.inverse_mass_matrix @ forces(vehicle, X, U)
-    return xdot
+    U = np.asarray(U, dtype=float)
+    if X.shape[1:] != U.shape[1:]:
+        shape = np.broadcast_shapes(X.shape[1:], U.shape[1:])
+        X, U = np.broadcast_to(X, (X.shape[0], *shape)), np.broadcast_to(U, (U.shape[0], *shape))
+    cos, sin = np.cos(X[3:6]), np.sin(X[3:6])
+    cf, ct, cp = cos
+    sf, st, sp = sin
+    u, v, w, p, q, r = X[6:]
+    v1, w1 = cf * v - sf * w, sf * v + cf * w  # R_zyx ν = Rz(ψ) Ry(θ) Rx(φ) ν, right to left
+    x2, z2 = ct * u + st * w1, ct * w1 - st * u
+    a = sf * q + cf * r
+    eta_dot = np.stack(
+        (cp * x2 - sp * v1, sp * x2 + cp * v1, z2, p + st * a / ct, cf * q - sf * r, a / ct)
+    )
+    fast = _compiled(vehicle)
+    if fast is None:
+        nu_dot = vehicle.inverse_mass_matrix @ forces(vehicle, X, U)
+    else:
+        S = _signals(vehicle, X, U, st, ct * sf, ct * cf)
+        nu_dot = np.einsum("ij,j...->i...", fast[0], S[_MONO_I] * S[_MONO_J] * S[_MONO_K])
+        nu_dot += fast[1] @ crossflow_forces(vehicle, X[6:])
+    return np.concatenate((eta_dot, nu_dot))
+
+
+# Compiled form of the forces (module docstring). Signals S (rows) and the monomials built from
+# them; "one" pads products of fewer than three factors.
+_SIGNALS = (
+    "u", "v", "w", "p", "q", "r", "delta_r", "delta_s", "delta_b", "u_eps", "u2_eps", "thrust",
+    "u2", "one", "sin_theta", "cos_theta_sin_phi", "cos_theta_cos_phi",
+)  # fmt: skip
+_NU = _SIGNALS[:6]
+_MONOMIALS = (
+    *((a, b, "one") for i, a in enumerate(_NU) for b in _NU[i:]),  # hydrodynamic + Coriolis
+    ("u", "r", "delta_r"), ("u", "q", "delta_s"), ("u", "q", "delta_b"), ("u", "v", "delta_r"),
+    ("u", "w", "delta_s"), ("u", "w", "delta_b"), ("u2", "delta_s", "delta_s"),
+    ("u2", "delta_r", "delta_r"), ("q", "delta_s", "u_eps"), ("w", "delta_s", "u_eps"),
+    ("delta_s", "delta_s", "u2_eps"), ("thrust", "one", "one"), ("u2", "delta_r", "one"),
+    ("u2", "delta_s", "one"), ("u2", "delta_b", "one"), ("q", "u_eps", "one"),
+    ("w", "u_eps", "one"), ("p", "u_eps", "one"), ("delta_s", "u2_eps", "one"),
+    ("u2", "u", "one"),  # propulsion and control surfaces
+    ("sin_theta", "one", "one"), ("cos_theta_sin_phi", "one", "one"),
+    ("cos_theta_cos_phi", "one", "one"),  # restoring
+)  # fmt: skip
+_MONO_I, _MONO_J, _MONO_K = (np.array([_SIGNALS.index(m[k]) for m in _MONOMIALS]) for k in range(3))
+_FIT_TOLERANCE = 1e-10
+_ZERO_TOLERANCE = 1e-11
+_COMPILED: dict[int, tuple[weakref.ref, tuple[np.ndarray, np.ndarray] | None]] = {}
+
+
+def _signals(
+    vehicle: NPSAUV, X: np.ndarray, U: np.ndarray, st: object, ctsf: object, ctcf: object
+) -> np.ndarray:
+    u = X[6]
+    thrust, u_eps, u2_eps = propeller_terms(vehicle, u, U[4])
+    rows = (*X[6:], U[0], U[1], U[2] + U[3], u_eps, u2_eps, thrust, u * u, np.ones_like(u))
+    return np.stack((*rows, st, ctsf, ctcf))
+
+
+def _fit(vehicle: NPSAUV) -> tuple[np.ndarray, np.ndarray] | None:
+    """(M⁻¹·C, M⁻¹) with forces − crossflow = C·monomials, or None if that is not exact."""
+    rng = np.random.default_rng(20160101)
+    n = 4 * len(_MONOMIALS)
+    X = np.zeros((12, n))
+    X[3:5] = rng.uniform(-1.2, 1.2, (2, n))
+    X[6] = rng.uniform(0.2, 2.0, n)  # forward speed and propeller: every variant is real there
+    X[7:] = rng.uniform(-1.0, 1.0, (5, n))
+    U = np.vstack([rng.uniform(-0.5, 0.5, (4, n)), rng.uniform(100.0, 1500.0, n)])
+    with np.errstate(all="ignore"):
+        target = forces(vehicle, X, U) - crossflow_forces(vehicle, X[6:])
+        S = _signals(
+            vehicle, X, U, np.sin(X[4]), np.cos(X[4]) * np.sin(X[3]), np.cos(X[4]) * np.cos(X[3])
+        )
+        Phi = S[_MONO_I] * S[_MONO_J] * S[_MONO_K]
+    if not (np.all(np.isfinite(target)) and np.all(np.isfinite(Phi))):
+        return None
+    scale = np.abs(Phi).max(axis=1)
+    coef = np.linalg.lstsq((Phi / scale[:, None]).T, target.T, rcond=None)[0].T
+    size = np.abs(target).max(axis=1)
+    # structural zeros exactly zero (every real term contributes > 1e-4 of its force here)
+    coef[np.abs(coef) < _ZERO_TOLERANCE * size[:, None]] = 0.0
+    coef /= scale
+    error = np.abs(coef @ Phi - target).max(axis=1)
+    if np.any(error > _FIT_TOLERANCE * size + 1e-300):
+        return None
+    Minv = np.asarray(vehicle.inverse_mass_matrix)
+    return Minv @ coef, Minv
+
+
+def _compiled(vehicle: NPSAUV) -> tuple[np.ndarray, np.ndarray] | None:
+    key = id(vehicle)
+    entry = _COMPILED.get(key)
+    if entry is None or entry[0]() is not vehicle:
+        entry = (weakref.ref(vehicle, lambda _, k=key: _COMPILED.pop(k, None)), _fit(vehicle))
+        _COMPILED[key] = entry
+    return entry[1]

@@ -32,7 +32,7 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -300,6 +300,16 @@ def hydrodynamic_coriolis_forces(vehicle: NPSAUV, nu: np.ndarray) -> np.ndarray:
     return tau
 
 
+@lru_cache(maxsize=16)
+def _strips(L: float, n_strips: int) -> tuple[float, np.ndarray, np.ndarray]:
+    """dx, the stations x_L (n_strips,) and [1; x_L] (2, n_strips) of the strip sums (read-only)."""
+    dx = L / (n_strips - 1)
+    stations = -L / 2 + dx * np.arange(n_strips)
+    moments = np.stack([np.ones(n_strips), stations])  # rows: Σ·dx and Σ x_L·dx
+    stations.flags.writeable = moments.flags.writeable = False
+    return dx, stations, moments
+
+
 def crossflow_forces(vehicle: NPSAUV, nu: np.ndarray) -> np.ndarray:
     """Cross-flow drag by strip theory, (6,) or (6, N) [N, N·m].
 
@@ -324,20 +334,19 @@ def crossflow_forces(vehicle: NPSAUV, nu: np.ndarray) -> np.ndarray:
     """
     v = vehicle
     nu = np.asarray(nu, dtype=float)
-    dx = v.L / (v.n_strips - 1)
-    xl = (-v.L / 2 + dx * np.arange(v.n_strips)).reshape((-1,) + (1,) * (nu.ndim - 1))
+    dx, stations, moments = _strips(v.L, v.n_strips)
+    xl = stations.reshape((-1,) + (1,) * (nu.ndim - 1))
     vl = nu[1] + xl * nu[5]
     wl = nu[2] - xl * nu[4]
-    ucf = np.sqrt(vl**2 + wl**2) + v.crossflow_eps
-    drag = (v.Cdy * v.Hx * vl**2 + v.Cdz * v.Bx * wl**2) / ucf
+    vl2, wl2 = vl * vl, wl * wl
+    drag = (v.Cdy * v.Hx * vl2 + v.Cdz * v.Bx * wl2) / (np.sqrt(vl2 + wl2) + v.crossflow_eps)
     half_rho_dx = 0.5 * v.rho * dx
-    Y = -half_rho_dx * np.sum(drag * vl, axis=0)
-    Z = -half_rho_dx * np.sum(drag * wl, axis=0)
+    Y, N = -half_rho_dx * (moments @ (drag * vl))  # one product per force pair (speed)
+    Z, Z_moment = -half_rho_dx * (moments @ (drag * wl))  # Z and Σ x_L·dZ
     if v.variant == "mss":
         M = -half_rho_dx * np.sum(drag * (nu[2] + xl * nu[4]) * xl, axis=0)
     else:
-        M = half_rho_dx * np.sum(drag * wl * xl, axis=0)
-    N = -half_rho_dx * np.sum(drag * vl * xl, axis=0)
+        M = -Z_moment  # dM = −x_L·dZ
     zero = np.zeros_like(Y)
     return np.stack([zero, Y, Z, zero, M, N])
 
