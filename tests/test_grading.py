@@ -183,6 +183,9 @@ BEHAVIOURS = {
     "divide": "return 1 / 0",
     "stub": "raise NotImplementedError('write behave')",
     "own_assert": "assert False, 'my own check'",
+    "lingering_thread": (
+        "import threading, time\n    threading.Thread(target=time.sleep, args=(3600,)).start()"
+    ),
 }
 
 IMPORT_FAILURES = {
@@ -250,6 +253,7 @@ def demo(tmp_path_factory) -> dict:
         jobs[key] = GradingJob(other, other.student_file)
     mp = pytest.MonkeyPatch()
     mp.setattr(runner_module, "WATCHDOG_GRACE", 0.5)
+    mp.setattr(runner_module, "EXIT_GRACE", 0.5)
     try:
         reports = grade_many(list(jobs.values()), timeout=3.0)
     finally:
@@ -286,6 +290,7 @@ def test_reference_student_reexports_the_library(demo):
         ("divide", "error", ["your code raised ZeroDivisionError", "in behave, student.py line"]),
         ("stub", "not attempted", ["not attempted: behave still raises NotImplementedError"]),
         ("own_assert", "error", ["your code raised AssertionError: my own check"]),
+        ("lingering_thread", "passed", []),
     ],
 )
 def test_hostile_behaviour_is_reported_per_test(demo, key, status, needles):

@@ -13,9 +13,9 @@ process, timeouts, restarts), :mod:`~auvlab.grading.report` (score table, Grades
 Examples
 --------
 >>> import auvlab as auv
->>> report = auv.grading.grade("ex01", student="reference")
->>> report.score == report.max_score
-True
+>>> ex = auv.grading.find_exercise("ex01")
+>>> ex.name, ex.test_file.name
+('ex01_kinematics', 'test_ex01_kinematics.py')
 """
 
 from __future__ import annotations

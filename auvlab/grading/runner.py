@@ -24,9 +24,9 @@ How a run works (the design, in order):
 
 Examples
 --------
->>> report = grade("ex01", student="reference")
->>> report.score == report.max_score > 0
-True
+>>> job = GradingJob(find_exercise("ex01"), REFERENCE)
+>>> job.exercise.short_name, job.student
+('ex01', 'reference')
 """
 
 from __future__ import annotations
@@ -56,6 +56,9 @@ REFERENCE = "reference"
 
 WATCHDOG_GRACE = 5.0
 """Seconds the parent waits beyond ``2 * timeout`` before it kills a child ignoring its limit."""
+
+EXIT_GRACE = 5.0
+"""Seconds the child may take to exit once every test has its result."""
 
 COLLECT_TIMEOUT = 120.0
 """Seconds the child may take to start and collect the tests."""
@@ -219,6 +222,7 @@ def _run(root: Path, job_dirs: list[Path], timeout: float) -> tuple[dict, dict, 
         importing: str | None = None
         collected = False
         killed: str | None = None
+        all_done = 0.0
         n_before = len(results)
         started = time.monotonic()
         with open(log_path, "wb") as log:
@@ -254,6 +258,13 @@ def _run(root: Path, job_dirs: list[Path], timeout: float) -> tuple[dict, dict, 
                     if finished:
                         break
                     now = time.monotonic()
+                    if tests is not None and current is None and len(results) >= len(tests):
+                        # every test has its result: a child that does not exit now (a thread
+                        # or an atexit handler of the student's code) is ended after a grace
+                        all_done = all_done or now
+                        if now - all_done > EXIT_GRACE:
+                            _kill(proc)
+                            continue
                     if current is not None:
                         limit = 2.0 * float(current.get("timeout") or timeout) + WATCHDOG_GRACE
                         if now - current["t0"] > limit:
