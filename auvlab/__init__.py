@@ -7,7 +7,7 @@ Constraints Using Model Predictive Control*, on the Healey–Lienard vehicle (Fo
 
 from __future__ import annotations
 
-from . import exceptions, grading, plotting
+from . import exceptions, grading, paper, plotting
 from .conventions import (
     INPUT_UNITS,
     INPUTS,
@@ -116,6 +116,7 @@ __all__ = [
     "kinematics_jacobian",
     "linearize",
     "mass_matrix",
+    "paper",
     "plotting",
     "prediction_matrices",
     "propulsion_control_forces",
