@@ -1,0 +1,22 @@
+"""Drag ∝ u² instead of u|u|: a vehicle moving backwards is pushed further back by its drag."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auvlab.model import trim
+
+__all__ = ["propeller_terms", "trim"]
+
+CAUGHT_BY = ["test_propeller_terms", "test_propeller_terms_batch"]
+
+
+def propeller_terms(vehicle, u, n_rpm):
+    """The continuous propeller terms with u² in place of u|u| in the drag."""
+    u = np.asarray(u, dtype=float)
+    a = vehicle.prop_ratio * np.asarray(n_rpm, dtype=float) * (2.0 * np.pi / 60.0)
+    k = vehicle.Ct_coeff * vehicle.L**2 / 2.0
+    c1 = np.sqrt(k + 1.0) - 1.0
+    thrust = vehicle.Cd0 * (a * np.abs(a) - u**2)
+    slip = np.sign(a) * (np.sqrt(np.maximum(u**2 + k * a * np.abs(a), 0.0)) - np.abs(u)) / c1
+    return thrust, slip - u, u * (slip - u)
