@@ -91,11 +91,11 @@ def test_propeller_terms(student, u, n_rpm):
     assert_close(
         _terms(student.propeller_terms(VEHICLE, u, n_rpm), (), inputs),
         np.stack(propeller_terms(VEHICLE, u, n_rpm)),
-        name="[thrust, u_eps, u2_eps] = propeller_terms",
+        name="propeller_terms",
         inputs=inputs,
         rtol=1e-9,
         atol=1e-12,
-        hint="index [0] is thrust, [1] u*eps, [2] u^2*eps; n_rpm must be converted to rad/s",
+        hint="index 0, 1, 2 is thrust, u_eps, u2_eps; n_rpm must be converted to rad/s",
     )
 
 
@@ -108,11 +108,11 @@ def test_propeller_terms_batch(student):
     assert_close(
         _terms(student.propeller_terms(VEHICLE, u.copy(), n_rpm.copy()), u.shape, inputs),
         np.stack(propeller_terms(VEHICLE, u, n_rpm)),
-        name="[thrust, u_eps, u2_eps] = propeller_terms",
+        name="propeller_terms",
         inputs=inputs,
         rtol=1e-9,
         atol=1e-12,
-        hint="row 1 is thrust, row 2 u*eps, row 3 u^2*eps; column k is element k of u and n_rpm",
+        hint="row 1 is thrust, row 2 u_eps, row 3 u2_eps; column k is element k of u and n_rpm",
     )
 
 
@@ -125,7 +125,7 @@ def test_propeller_terms_vanish_at_the_steady_speed(student, n_rpm):
     assert_close(
         _terms(student.propeller_terms(VEHICLE, u, n_rpm), (), inputs),
         np.zeros(3),
-        name="[thrust, u_eps, u2_eps] = propeller_terms",
+        name="propeller_terms",
         inputs=inputs,
         atol=1e-12,
         hint="straight steady flight has u = 0.012 n_p, where thrust - drag = 0 and eps = 0",
@@ -144,7 +144,7 @@ def test_propeller_thrust_is_the_surge_force(student, u, n_rpm):
     assert_close(
         VEHICLE.r(2) * thrust,
         X,
-        name="0.5 rho L^2 * propeller_terms(...)[0]",
+        name="surge force r2 thrust of propeller_terms",
         inputs=inputs,
         rtol=1e-9,
         atol=1e-9,
@@ -200,11 +200,12 @@ def test_trim_is_straight_level_flight(student, speed):
     assert_close(
         auv.state_derivative(x0, u0, VEHICLE),
         auv.state_vector(x=speed),
-        name="state_derivative(*trim(...))",
+        name="state_derivative at trim",
         inputs=inputs,
         rtol=1e-7,
         atol=1e-9,
-        hint="every derivative except x_dot must vanish; index k is state auvlab.STATES[k]",
+        hint="entries of state_derivative(x0, u0, vehicle) for your (x0, u0); all but x_dot "
+        "must vanish; index k is state auvlab.STATES[k]",
     )
 
 
@@ -219,11 +220,11 @@ def test_trim_of_a_modified_vehicle(student, name):
     assert_close(
         xdot[1:],
         np.zeros(11),
-        name="state_derivative(*trim(...))[1:]",
+        name="state_derivative[1:] at trim",
         inputs=inputs,
         atol=1e-8,
-        hint="solve for n, delta_s, theta and w (scipy.optimize) so that all but x_dot vanish; "
-        "index k is state auvlab.STATES[k + 1]",
+        hint="entries 2-12 of state_derivative(x0, u0, vehicle) for your (x0, u0): solve for n, "
+        "delta_s, theta and w so that they vanish; index k is state auvlab.STATES[k + 1]",
     )
     ref_x, ref_u = auv.trim(vehicle, 1.2, 5.0)
     assert_close(x0, ref_x, name="trim(...)[0] (x0)", inputs=inputs, rtol=1e-6, atol=1e-8)
