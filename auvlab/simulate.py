@@ -22,7 +22,7 @@ import numpy as np
 from ._validation import as_matrix, as_vector, check_int, check_positive
 from .conventions import INPUTS, N_INPUTS, N_STATES, STATES
 from .dynamics import state_derivative_batch
-from .exceptions import NonFiniteError
+from .exceptions import ConfigurationError, NonFiniteError
 from .vehicles.npsauv import NPSAUV
 
 __all__ = [
@@ -260,7 +260,13 @@ def simulate_closed_loop(
     u0 = as_vector(u0, "u0", N_INPUTS, labels=INPUTS)
     t_final = check_positive(t_final, "t_final")
     substeps = check_int(substeps, "substeps", minimum=1)
-    dt = float(controller.dt)
+    missing = [a for a in ("dt", "vehicle", "step") if not hasattr(controller, a)]
+    if missing:
+        raise ConfigurationError(
+            f"controller: expected an object with dt, vehicle and step(x, u_prev) (such as "
+            f"auvlab.MPCController), got {type(controller).__name__} without {', '.join(missing)}"
+        )
+    dt = check_positive(controller.dt, "controller.dt")
     n_steps = max(1, round(t_final / dt))
     x = np.full((N_STATES, n_steps + 1), np.nan)
     u = np.full((N_INPUTS, n_steps), np.nan)

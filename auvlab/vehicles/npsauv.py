@@ -36,6 +36,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
+from ..exceptions import ConfigurationError
 from ..rigid_body import inertia_tensor, rigid_body_coriolis_product, rigid_body_mass_matrix
 from ._npsauv_data import PROPELLER_FORMS, VARIANTS, NPSAUVParameters
 
@@ -73,7 +74,8 @@ class NPSAUV(NPSAUVParameters):
     ------
     ConfigurationError
         Unknown variant or form, ``n_strips < 2``, a non-numeric or (L, g, ρ, W, B, H_x, B_x,
-        ``crossflow_eps``) non-positive parameter; ``NonFiniteError`` for a NaN or inf.
+        ``crossflow_eps``) non-positive parameter, an inertia tensor or mass matrix that is not
+        positive definite; ``NonFiniteError`` for a NaN or inf.
 
     Examples
     --------
@@ -81,6 +83,20 @@ class NPSAUV(NPSAUVParameters):
     >>> round(v.mass, 6), v.variant
     (5443.425076, 'corrected')
     """
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        checks = (
+            ("Ix, Iy, Iz, Ixy, Iyz, Ixz", "inertia tensor", self.inertia),
+            ("the *dot coefficients", "mass matrix M = M_RB + M_A", mass_matrix(self)),
+        )
+        for names, what, mat in checks:
+            lam = float(np.linalg.eigvalsh(0.5 * (mat + mat.T)).min())
+            if lam <= 0:
+                raise ConfigurationError(
+                    f"{names}: expected a positive definite {what}, got smallest eigenvalue "
+                    f"{lam:.4g}"
+                )
 
     @property
     def mass(self) -> float:
