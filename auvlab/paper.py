@@ -293,10 +293,8 @@ def summarize(result: ClosedLoopResult, scenario: PaperScenario) -> dict[str, An
         "violations": viol,
         "max_slack": float(max((i.slack for i in infos), default=0.0)),
         "steps_with_slack": int(sum(i.slack > 1e-9 for i in infos)),
-        "qp_failures": int(sum(not i.success for i in infos)),
-        "fallbacks": {
-            kind: int(sum(i.fallback == kind for i in infos)) for kind in ("shifted_plan", "hold")
-        },
+        "qp_failures": result.qp_failures,
+        "fallbacks": result.fallback_counts,
         "step_time_median_ms": float(1e3 * np.median(totals)),
         "step_time_max_ms": float(1e3 * np.max(totals)),
     }

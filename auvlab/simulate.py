@@ -85,6 +85,8 @@ def rk4_step(
     >>> round(float(x1[auv.StateIdx.X]), 6)   # 1 m/s for 0.25 s
     0.25
     """
+    if not dt > 0:
+        raise ConfigurationError(f"dt: expected a number > 0, got {dt!r}")
     h = dt / substeps
     for _ in range(substeps):
         k1 = _f(x, u, vehicle)
@@ -125,6 +127,17 @@ class ClosedLoopResult:
     x_ref: np.ndarray | None = None
     label: str = ""
     meta: dict = field(default_factory=dict)
+
+    @property
+    def qp_failures(self) -> int:
+        """Number of steps whose controller info reports ``success`` False (0 for open loop)."""
+        return sum(not getattr(i, "success", True) for i in self.info)
+
+    @property
+    def fallback_counts(self) -> dict[str, int]:
+        """How often each documented fallback was applied: ``{"shifted_plan": n, "hold": n}``."""
+        kinds = [getattr(i, "fallback", None) for i in self.info]
+        return {kind: kinds.count(kind) for kind in ("shifted_plan", "hold")}
 
     def state(self, name: str) -> np.ndarray:
         """The time series (N+1,) of the state called ``name``."""
@@ -267,7 +280,11 @@ def simulate_closed_loop(
             f"auvlab.MPCController), got {type(controller).__name__} without {', '.join(missing)}"
         )
     dt = check_positive(controller.dt, "controller.dt")
-    n_steps = max(1, round(t_final / dt))
+    n_steps = round(t_final / dt)
+    if n_steps < 1:
+        raise ConfigurationError(
+            f"t_final: expected at least one sample period (dt = {dt:g} s), got {t_final:g} s"
+        )
     x = np.full((N_STATES, n_steps + 1), np.nan)
     u = np.full((N_INPUTS, n_steps), np.nan)
     infos: list[Any] = []

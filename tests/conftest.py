@@ -32,3 +32,13 @@ def reference_dir() -> Path:
 def rng() -> np.random.Generator:
     """A seeded generator, so that every randomized test is reproducible."""
     return np.random.default_rng(20161)
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    """``--robust-full``: run all 1000 randomized closed loops of tests/test_robustness.py."""
+    parser.addoption(
+        "--robust-full",
+        action="store_true",
+        default=False,
+        help="run all 1000 randomized closed loops of tests/test_robustness.py",
+    )

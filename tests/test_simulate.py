@@ -124,3 +124,25 @@ def test_nonfinite_plant_state_stops_the_run(vehicle):
 
     with pytest.raises(auv.NonFiniteError, match="non-finite at t = 0.25 s"):
         auv.simulate_closed_loop(_Wild(vehicle, None), x0, u0, 1.0)
+
+
+def test_failure_counters_and_short_runs(vehicle):
+    x0, u0 = auv.trim(vehicle, 1.0, 10.0)
+
+    class _Info:
+        def __init__(self, success, fallback):
+            self.success, self.fallback = success, fallback
+
+    class _Flaky(_Scripted):
+        def step(self, x, u_prev):
+            self.k += 1
+            kinds = {1: (True, None), 2: (False, "shifted_plan"), 3: (False, "hold")}
+            return u_prev, _Info(*kinds[1 + (self.k - 1) % 3])
+
+    res = auv.simulate_closed_loop(_Flaky(vehicle, None), x0, u0, 6 * 0.25)
+    assert res.qp_failures == 4
+    assert res.fallback_counts == {"shifted_plan": 2, "hold": 2}
+    with pytest.raises(auv.ConfigurationError, match="t_final: expected at least one sample"):
+        auv.simulate_closed_loop(_Flaky(vehicle, None), x0, u0, 0.01)
+    with pytest.raises(auv.ConfigurationError, match="dt: expected a number > 0"):
+        rk4_step(x0, u0, -0.25, vehicle)
