@@ -1,12 +1,13 @@
 # auvlab — the two commands of the README, plus helpers.
 #   make test      create .venv, install auvlab with its [dev] extra, run the whole test suite
+#   make test-robust  all 1000 randomized closed loops (CI runs it after make test)
 #   make paper     create .venv, install, reproduce the paper (figures + summary in results/)
 PY      ?= python3
 VENV    ?= .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: all install test test-fast paper notebooks bench lint format clean
+.PHONY: all install test test-robust paper notebooks bench lint format clean
 
 all: test
 
@@ -28,6 +29,9 @@ format: $(STAMP)
 
 test: $(STAMP) lint
 	MPLBACKEND=Agg $(BIN)/python -m pytest tests auvlab notebooks --nbval --nbval-current-env --nbval-sanitize-with notebooks/nbval_sanitize.cfg
+
+test-robust: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_robustness.py --robust-full -q
 
 paper: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/auvlab paper --out results

@@ -20,7 +20,8 @@ y ∈ ±10 m; u_{−1}: n ∈ [0, 1800] RPM, δs ∈ ±30° (each on a bound wit
 other planes 0; Np ∈ {3, …, 30} (Nc = Np); 8 to 12 steps of Δt = 0.25 s.
 
 The default run uses the first ``DEFAULT_LOOPS`` seeds. ``AUVLAB_ROBUST_FULL=1`` (or the pytest
-option ``--robust-full`` once registered in ``tests/conftest.py``) runs all ``FULL_LOOPS``.
+option ``--robust-full``, registered in ``tests/conftest.py``; ``make test-robust``) runs all
+``FULL_LOOPS``.
 Reproduce one case with ``run_case(seed)``.
 """
 
