@@ -217,14 +217,16 @@ def test_trim_of_a_modified_vehicle(student, name):
     inputs = {"vehicle": _Shown(text), "speed": 1.2, "depth": 5.0}
     x0, u0 = _xu(student.trim(vehicle, 1.2, 5.0), inputs)
     xdot = auv.state_derivative(x0, u0, vehicle)
+    level = np.zeros(12)
+    level[0] = xdot[0]  # x_dot = u cos(theta) + w sin(theta): any value
     assert_close(
-        xdot[1:],
-        np.zeros(11),
-        name="state_derivative[1:] at trim",
+        xdot,
+        level,
+        name="state_derivative at trim",
         inputs=inputs,
         atol=1e-8,
-        hint="entries 2-12 of state_derivative(x0, u0, vehicle) for your (x0, u0): solve for n, "
-        "delta_s, theta and w so that they vanish; index k is state auvlab.STATES[k + 1]",
+        hint="entries of state_derivative(x0, u0, vehicle) for your (x0, u0): solve for n, "
+        "delta_s, theta and w so that all but x_dot vanish; index k is state auvlab.STATES[k]",
     )
     ref_x, ref_u = auv.trim(vehicle, 1.2, 5.0)
     assert_close(x0, ref_x, name="trim(...)[0] (x0)", inputs=inputs, rtol=1e-6, atol=1e-8)
