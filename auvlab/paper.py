@@ -48,7 +48,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from ._validation import check_choice, check_int, check_positive
 from .conventions import INPUTS, STATES, StateIdx
@@ -211,8 +210,8 @@ class PaperRun:
     results: dict[int, ClosedLoopResult]
     summary: dict[int, dict[str, Any]]
 
-    def table(self) -> str:
-        """The summary as a fixed-width text table."""
+    def table(self, *, timings: bool = True) -> str:
+        """The summary as a fixed-width text table (``timings=False`` drops the compute times)."""
         cols = [
             ("Np", "{:>4d}", "Np"),
             ("final u [m/s]", "{:>13.4f}", "final_speed"),
@@ -224,6 +223,8 @@ class PaperRun:
             ("QP fail", "{:>7d}", "qp_failures"),
             ("step med/max [ms]", "{:>17}", "_timing"),
         ]
+        if not timings:
+            cols = cols[:-1]
         lines = ["  ".join(c[0] for c in cols)]
         for Np, s in self.summary.items():
             row = []
@@ -341,11 +342,8 @@ def run(
     x0, u0 = scenario.initial_condition()
     results: dict[int, ClosedLoopResult] = {}
     summary: dict[int, dict[str, Any]] = {}
-    # One BLAS thread: the loop is made of many small matrix operations, for which OpenBLAS's
-    # threads only add synchronisation (multi-threaded expm was measured up to 15x slower here).
-    with threadpool_limits(1):
-        for Np in scenario.horizons:
-            results[Np], summary[Np] = _run_one(scenario, Np, x0, u0, progress)
+    for Np in scenario.horizons:
+        results[Np], summary[Np] = _run_one(scenario, Np, x0, u0, progress)
     return PaperRun(scenario=scenario, results=results, summary=summary)
 
 

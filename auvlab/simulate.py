@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ._validation import as_matrix, as_vector, check_int, check_positive
 from .conventions import INPUTS, N_INPUTS, N_STATES, STATES
@@ -295,19 +296,22 @@ def simulate_closed_loop(
         from tqdm.auto import tqdm
 
         steps = tqdm(steps, desc=label or "closed loop", unit="step", leave=False)
-    for k in steps:
-        u_k, info = controller.step(x[:, k], u_prev)
-        infos.append(info)
-        u[:, k] = u_k
-        x[:, k + 1] = rk4_step(x[:, k], u_k, dt, controller.vehicle, substeps)
-        if not np.all(np.isfinite(x[:, k + 1])):
-            if stop_on_nonfinite:
-                raise NonFiniteError(
-                    f"simulate_closed_loop: the state became non-finite at t = {(k + 1) * dt:g} s "
-                    f"(step {k + 1}); last finite state {x[:, k]}"
-                )
-            break
-        u_prev = u_k
+    # One BLAS thread while the loop runs: its matrices are small, and OpenBLAS's threads only
+    # add synchronisation (a multi-threaded expm was measured up to 15x slower in this loop).
+    with threadpool_limits(1):
+        for k in steps:
+            u_k, info = controller.step(x[:, k], u_prev)
+            infos.append(info)
+            u[:, k] = u_k
+            x[:, k + 1] = rk4_step(x[:, k], u_k, dt, controller.vehicle, substeps)
+            if not np.all(np.isfinite(x[:, k + 1])):
+                if stop_on_nonfinite:
+                    raise NonFiniteError(
+                        "simulate_closed_loop: the state became non-finite at "
+                        f"t = {(k + 1) * dt:g} s (step {k + 1}); last finite state {x[:, k]}"
+                    )
+                break
+            u_prev = u_k
     return ClosedLoopResult(
         t=dt * np.arange(n_steps + 1),
         x=x,
