@@ -145,3 +145,35 @@ def test_bad_inputs_raise_auvlab_errors_naming_the_argument():
         auv.state_derivative(x, u, vehicle="npsauv")
     with pytest.raises(ConfigurationError, match="variant"):
         auv.state_derivative(x, u, auv.NPSAUV(variant="MSS"))
+
+
+@pytest.mark.parametrize("variant", ["corrected", "mss"])
+def test_fast_batch_path_equals_the_explicit_force_model(variant):
+    """state_derivative_batch (fitted monomial form) against M⁻¹·forces and J(η)ν, written out.
+
+    The states cover what the fit never saw: backwards motion, astern propeller, large angles.
+    """
+    from auvlab.kinematics import kinematics_jacobian
+    from auvlab.vehicles.npsauv import forces
+
+    vehicle = auv.NPSAUV(variant)
+    Minv = np.linalg.inv(auv.mass_matrix(vehicle))
+    rng = np.random.default_rng(99)
+    n = 400
+    X = np.zeros((12, n))
+    X[:3] = rng.uniform(-50, 50, (3, n))
+    X[3:6] = rng.uniform(-1.3, 1.3, (3, n))
+    X[6] = rng.uniform(-2.0, 2.5, n)
+    X[7:] = rng.uniform(-1.0, 1.0, (5, n))
+    U = np.vstack([rng.uniform(-0.6, 0.6, (4, n)), rng.uniform(-1800, 1800, n)])
+    got = auv.state_derivative_batch(X, U, vehicle)
+    checked = 0
+    for k in range(n):
+        with np.errstate(invalid="ignore"):
+            tau = forces(vehicle, X[:, k], U[:, k])
+        if not np.all(np.isfinite(tau)):  # the MSS form is complex (NaN) astern at low speed
+            continue
+        ref = np.concatenate([kinematics_jacobian(X[:6, k]) @ X[6:, k], Minv @ tau])
+        np.testing.assert_allclose(got[:, k], ref, rtol=1e-11, atol=1e-12, err_msg=f"state {k}")
+        checked += 1
+    assert checked > n // 2
