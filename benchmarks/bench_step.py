@@ -91,7 +91,7 @@ def breakdown_section(loops: dict[int, Any]) -> C.Section:
         ["Np"]
         + [f"{s} [ms]" for s in STAGES]
         + [
-            "other [ms]",
+            "total − Σ stages [ms]",
             "total p90",
             "total max",
             "QP iters",
@@ -104,10 +104,11 @@ def breakdown_section(loops: dict[int, Any]) -> C.Section:
     body = (
         f"Medians over every step of the paper's closed loop ({n_steps} steps per horizon, "
         "`PaperScenario().controller(Np)` + `simulate_closed_loop`, RK4 plant with 5 substeps), "
-        "from `StepInfo.timings`. *other* = total − the sum of the stage medians (argument "
-        "validation, the move check, StepInfo). *plant RK4* is one sample of the plant, timed "
-        "on the same trajectory: it is not part of the controller step but it is part of "
-        "every closed-loop run.\n\n" + C.table(header, rows)
+        "from `StepInfo.timings`. *total − Σ stages* = the median total minus the sum of the "
+        "stage medians: argument validation, the move check and StepInfo, plus, on a loaded "
+        "machine, preemptions (the medians of a bimodal total do not add up). *plant RK4* is "
+        "one sample of the plant, timed on the same trajectory: it is not part of the "
+        "controller step but it is part of every closed-loop run.\n\n" + C.table(header, rows)
     )
     sec = C.Section("breakdown", "Per-step breakdown on the paper's closed loop", body, data)
     med20 = data.get("20", {}).get("median_s", {}).get("total")
@@ -204,6 +205,25 @@ def _stage_calls(ctrl: Any, x: np.ndarray, up: np.ndarray, reps: int) -> dict[st
     return out
 
 
+def dominant(cum_s_per_step: dict[str, float], profiled_step_s: float, calls: float) -> str:
+    """One sentence naming the stages of a profiled step by their share of it."""
+    stages = ("linearize", "discretize", "predict", "build (QP data)", "solve (QPSolver)")
+    ranked = sorted(stages, key=lambda k: -cum_s_per_step.get(k, 0.0))
+    shares = [f"{k} {100 * cum_s_per_step[k] / profiled_step_s:.0f} %" for k in ranked]
+    model = cum_s_per_step.get("state_derivative_batch", 0.0) / profiled_step_s
+    top = cum_s_per_step.get(ranked[0], 0.0) / profiled_step_s
+    verdict = (
+        f"{ranked[0]} dominates the step."
+        if top > 0.5
+        else f"No stage dominates: the step is spread over ~{calls:.0f} small calls, so it is "
+        "bound by Python and numpy call overhead more than by arithmetic."
+    )
+    return (
+        f"Largest stage: **{ranked[0]}**; in order: " + ", ".join(shares) + f". The vehicle "
+        f"model evaluations inside linearize take {100 * model:.0f} % of the step. " + verdict
+    )
+
+
 def profile_section(x: np.ndarray, u_prev: np.ndarray, n: int, Np: int = 20) -> C.Section:
     from auvlab.paper import PaperScenario
     from auvlab.simulate import rk4_step
@@ -221,28 +241,30 @@ def profile_section(x: np.ndarray, u_prev: np.ndarray, n: int, Np: int = 20) -> 
     prim_per_step = st.prim_calls / n
     total_tt = st.total_tt
     # Cumulative time of the stage functions (profiled; cProfile inflates Python-heavy code).
+    # (a path fragment, the function name): robust to auvlab's modules being split or renamed.
     wanted = {
-        "linearize": ("linearize.py", "linearize"),
-        "discretize": ("discretize.py", "discretize"),
-        "predict": ("prediction.py", "state_prediction"),
-        "build (QP data)": ("qp.py", "build"),
-        "terminal weight": ("mpc.py", "_terminal"),
-        "solve (QPSolver)": ("qp.py", "solve"),
-        "ProxQP init/update+solve": ("qp.py", "_solve_proxsuite"),
-        "state_derivative_batch": ("dynamics.py", "state_derivative_batch"),
-        "scipy.linalg.expm": ("_matfuncs.py", "expm"),
-        "as_vector / as_matrix": ("_validation.py", "as_"),
+        "linearize": ("auvlab/", "linearize"),
+        "discretize": ("auvlab/", "discretize"),
+        "predict": ("auvlab/", "state_prediction"),
+        "build (QP data)": ("auvlab/qp", "build|_build"),
+        "terminal weight": ("auvlab/", "_terminal"),
+        "solve (QPSolver)": ("auvlab/qp", "solve|_solve"),
+        "ProxQP init/update+solve": ("auvlab/", "_solve_proxsuite"),
+        "state_derivative_batch": ("auvlab/", "state_derivative_batch"),
+        "scipy.linalg.expm": ("scipy/linalg/", "expm"),
+        "as_vector / as_matrix": ("auvlab/_validation", "as_*"),
     }
     stats: dict[tuple, tuple] = st.stats  # type: ignore[attr-defined]
     cum: dict[str, float] = {}
-    for label, (fname, func) in wanted.items():
-        tot = 0.0
+    for label, (frag, func) in wanted.items():
+        # Several separate helpers (as_*): sum; alternative names of one stage, where the public
+        # one may call the private one (build -> _build): the outermost, i.e. the largest.
+        found = []
         for (file, _line, name), (_cc, _nc, _tt, ct, _callers) in stats.items():
-            if file.endswith(fname) and (
-                name == func or (func.endswith("_") and name.startswith(func))
-            ):
-                tot += ct
-        cum[label] = tot
+            hit = name.startswith(func[:-1]) if func.endswith("*") else name in func.split("|")
+            if hit and frag in file.replace("\\", "/"):
+                found.append(ct)
+        cum[label] = (sum(found) if func.endswith("*") else max(found)) if found else 0.0
     top = sorted(stats.items(), key=lambda kv: kv[1][2], reverse=True)[:15]
     top_rows = []
     for (file, line, name), (_cc, nc, tt, ct, _callers) in top:
@@ -259,6 +281,7 @@ def profile_section(x: np.ndarray, u_prev: np.ndarray, n: int, Np: int = 20) -> 
     plant_calls = pstats.Stats(prof2).total_calls / 50
 
     cum_rows = [[k, C.fmt_ms(v / n), f"{100 * v / total_tt:.0f} %"] for k, v in cum.items()]
+    summary = dominant({k: v / n for k, v in cum.items()}, total_tt / n, calls_per_step)
     body = (
         f"cProfile of `controller(Np={Np}).step` over {n} replayed steps of the paper's loop "
         f"(profiling slows Python-heavy code, so read the shares, not the absolute times). "
@@ -268,6 +291,8 @@ def profile_section(x: np.ndarray, u_prev: np.ndarray, n: int, Np: int = 20) -> 
         + f". One RK4 plant sample (5 substeps × 4 evaluations) makes {plant_calls:.0f} calls.\n\n"
         "Cumulative time per stage (profiled):\n\n"
         + C.table(["stage / function", "ms per step", "share of step"], cum_rows)
+        + "\n\n"
+        + summary
         + "\n\nTop 15 functions by own time:\n\n"
         + C.table(["function", "where", "calls/step", "own ms/step", "cum ms/step"], top_rows)
     )
