@@ -33,6 +33,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 import weakref
 
 import numpy as np
@@ -244,3 +245,90 @@ def _compiled(vehicle: NPSAUV) -> tuple[np.ndarray, np.ndarray] | None:
         entry = (weakref.ref(vehicle, lambda _, k=key: _COMPILED.pop(k, None)), _fit(vehicle))
         _COMPILED[key] = entry
     return entry[1]
+
+
+# Single-point path (the RK4 plant): the same compiled form with Python floats for the
+# kinematics and the propeller, one gather-product for the monomials and one (6, 48) product for
+# the monomials and the four cross-flow forces together. Only for the "continuous" propeller and
+# the cross-flow moment of "corrected" (every other vehicle uses the batch path).
+_SINGLE: dict[int, tuple[weakref.ref, tuple | None]] = {}
+
+
+def _single_data(vehicle: NPSAUV) -> tuple | None:
+    fast = _compiled(vehicle)
+    v = vehicle
+    form = v.propeller_form
+    if fast is None or v.variant == "mss" or form == "mss":
+        return None
+    if form not in ("auto", "continuous"):
+        return None
+    from .vehicles.npsauv import _strips
+
+    dx, stations, moments = _strips(v.L, v.n_strips)
+    coef, Minv = fast
+    k = v.Ct_coeff * v.L**2 / 2.0
+    return (
+        np.ascontiguousarray(coef),
+        np.ascontiguousarray(Minv[:, [1, 2, 4, 5]]),  # the cross-flow Y, Z, M, N (X, K are 0)
+        np.array([[1.0], [-1.0]]) * stations,  # rows x_L and −x_L
+        np.array([v.Cdy * v.Hx, v.Cdz * v.Bx]),
+        np.ascontiguousarray(moments.T),
+        -0.5 * v.rho * dx,
+        float(v.crossflow_eps),
+        v.prop_ratio * (2.0 * np.pi / 60.0),
+        k,
+        float(np.sqrt(k + 1.0) - 1.0),
+        float(v.Cd0),
+        np.concatenate((_MONO_I, _MONO_J, _MONO_K)),
+    )
+
+
+def _state_derivative_one(x: np.ndarray, u: np.ndarray, vehicle: NPSAUV) -> np.ndarray:
+    """ẋ = f(x, u) for one (12,) state and (5,) input, without validation (the RK4 plant).
+
+    Equal to ``state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]`` to round-off
+    (tests/test_dynamics.py); about a quarter of its numpy calls.
+    """
+    key = id(vehicle)
+    entry = _SINGLE.get(key)
+    if entry is None or entry[0]() is not vehicle:
+        entry = (weakref.ref(vehicle, lambda _, k=key: _SINGLE.pop(k, None)), _single_data(vehicle))
+        _SINGLE[key] = entry
+    data = entry[1]
+    if data is None:
+        return state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]
+    C, M4, xl2, cd, moments_t, half_rho_dx, eps, a_per_rpm, k, c1, cd0, idx = data
+    _, _, _, phi, theta, psi, uu, v, w, p, q, r = x.tolist()
+    dr, ds, dbp, dbs, n = u.tolist()
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    v1, w1 = cf * v - sf * w, sf * v + cf * w
+    x2, z2 = ct * uu + st * w1, ct * w1 - st * uu
+    aa = sf * q + cf * r
+    # propeller factors, "continuous" form of npsauv.propeller_terms
+    a = a_per_rpm * n
+    a_abs_a = a * abs(a)
+    thrust = cd0 * (a_abs_a - uu * abs(uu))
+    sign_a = (a > 0.0) - (a < 0.0)
+    slip = sign_a * (math.sqrt(max(uu * uu + k * a_abs_a, 0.0)) - abs(uu)) / c1
+    u_eps = slip - uu
+    S = np.array(
+        (uu, v, w, p, q, r, dr, ds, dbp + dbs, u_eps, uu * u_eps, thrust, uu * uu, 1.0,
+         st, ct * sf, ct * cf)
+    )  # fmt: skip
+    m = S[idx].reshape(3, -1)
+    mono = m[0] * m[1]
+    mono *= m[2]
+    # cross-flow strips: rows v_l = v + x_L r, w_l = w − x_L q
+    vw = xl2 * np.array(((r,), (q,)))
+    vw[0] += v
+    vw[1] += w
+    sq = vw * vw
+    drag = cd @ sq / (np.sqrt(sq[0] + sq[1]) + eps)
+    (Y, N), (Z, Zm) = (vw * drag) @ moments_t
+    out = np.empty(12)
+    out[:6] = (cp * x2 - sp * v1, sp * x2 + cp * v1, z2, p + st * aa / ct, cf * q - sf * r, aa / ct)
+    # einsum as in the batch path (same summation order), then the cross-flow forces
+    out[6:] = np.einsum("ij,j->i", C, mono) + M4 @ (half_rho_dx * np.array((Y, Z, -Zm, N)))
+    return out

@@ -22,7 +22,7 @@ from threadpoolctl import threadpool_limits
 
 from ._validation import as_matrix, as_vector, check_int, check_positive
 from .conventions import INPUTS, N_INPUTS, N_STATES, STATES
-from .dynamics import state_derivative_batch
+from .dynamics import _state_derivative_one
 from .exceptions import ConfigurationError, NonFiniteError
 from .vehicles.npsauv import NPSAUV
 
@@ -47,7 +47,8 @@ class Controller(Protocol):
 
 
 def _f(x: np.ndarray, u: np.ndarray, vehicle: NPSAUV) -> np.ndarray:
-    return state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]
+    # the single-point path of auvlab.dynamics: equal to state_derivative_batch on one column
+    return _state_derivative_one(x, u, vehicle)
 
 
 def rk4_step(
@@ -76,7 +77,9 @@ def rk4_step(
     Classical RK4 (e.g. Hairer, Nørsett & Wanner, *Solving ODEs I*, sec. II.1). With 5 substeps of
     0.05 s the local error on the paper's loop is far below the model's own accuracy; see
     ``tests/test_simulate.py`` for the comparison with ``scipy.integrate.solve_ivp`` at tight
-    tolerances.
+    tolerances. Each stage evaluates the model through the single-point path of
+    :mod:`auvlab.dynamics` (equal to ``state_derivative_batch`` on one column to round-off, a
+    quarter of its numpy calls).
 
     Examples
     --------

@@ -177,3 +177,36 @@ def test_fast_batch_path_equals_the_explicit_force_model(variant):
         np.testing.assert_allclose(got[:, k], ref, rtol=1e-11, atol=1e-12, err_msg=f"state {k}")
         checked += 1
     assert checked > n // 2
+
+
+@pytest.mark.parametrize(
+    "variant, form",
+    [("corrected", "auto"), ("mss", "auto"), ("corrected", "mss"), ("mss", "continuous")],
+)
+def test_single_point_path_equals_the_explicit_force_model(variant, form):
+    """The RK4 plant's one-point evaluation against M⁻¹·forces and J(η)ν, written out."""
+    from auvlab.dynamics import _state_derivative_one
+    from auvlab.kinematics import kinematics_jacobian
+    from auvlab.vehicles.npsauv import forces
+
+    vehicle = auv.NPSAUV(variant, propeller_form=form)
+    Minv = np.linalg.inv(auv.mass_matrix(vehicle))
+    rng = np.random.default_rng(7)
+    checked = 0
+    for k in range(300):
+        x = np.concatenate(
+            [rng.uniform(-50, 50, 3), rng.uniform(-1.3, 1.3, 3), rng.uniform(-1, 1, 6)]
+        )
+        x[6] = rng.uniform(-2.0, 2.5) * (1e-3 if k % 5 == 0 else 1.0)  # also nearly at rest
+        u = np.concatenate(
+            [rng.uniform(-0.6, 0.6, 4), [0.0 if k % 7 == 0 else rng.uniform(-1800, 1800)]]
+        )
+        with np.errstate(invalid="ignore"):
+            tau = forces(vehicle, x, u)
+        if not np.all(np.isfinite(tau)):  # the MSS form is complex (NaN) astern at low speed
+            continue
+        ref = np.concatenate([kinematics_jacobian(x[:6]) @ x[6:], Minv @ tau])
+        got = _state_derivative_one(x, u, vehicle)
+        np.testing.assert_allclose(got, ref, rtol=1e-11, atol=1e-12, err_msg=f"state {k}")
+        checked += 1
+    assert checked > 150
