@@ -50,7 +50,9 @@ from .prediction import (
     state_prediction,
     unconstrained_delta_u,
 )
-from .qp import CondensedQP, CondensedQPBuilder, QPResult, QPSolver, build_condensed_qp
+from .qp import CondensedQP, build_condensed_qp
+from .qp_builder import CondensedQPBuilder
+from .qp_solver import QPResult, QPSolver
 from .rigid_body import inertia_tensor, rigid_body_coriolis, rigid_body_mass_matrix
 from .simulate import ClosedLoopResult, rk4_step, simulate_closed_loop, simulate_open_loop
 from .vehicles import (

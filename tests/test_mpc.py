@@ -333,3 +333,30 @@ def test_step_validation(paper_start):
         mpc.step(x0[:6], u0)
     with pytest.raises(ValueError, match="u_prev"):
         mpc.step(x0, np.full(5, np.nan))
+
+
+def test_default_solver_has_the_exact_fallback_and_reports_it(paper_start):
+    x0, u0 = paper_start
+    mpc = paper_controller(5)
+    assert mpc.solver.fallback == ("daqp", "quadprog")
+    _, info = mpc.step(x0, u0)
+    assert info.success and info.qp_solver == "proxsuite"
+    # A solver that always stops early: the fallback answers, the step still succeeds.
+    from auvlab.qp_solver import QPSolver
+
+    mpc = paper_controller(5, solver=QPSolver(max_iter=1, fallback="daqp"))
+    u, info = mpc.step(x0, u0)
+    u_d, _ = paper_controller(5, solver="daqp").step(x0, u0)
+    assert (info.success, info.fallback, info.qp_solver) == (True, None, "daqp")
+    np.testing.assert_allclose(u, u_d, atol=1e-9)
+
+
+def test_public_names_are_importable_from_their_old_places():
+    import auvlab
+    import auvlab.mpc as mpc_mod
+    import auvlab.qp as qp_mod
+
+    for name in ("CondensedQP", "CondensedQPBuilder", "build_condensed_qp", "QPSolver", "QPResult"):
+        assert getattr(qp_mod, name) is getattr(auvlab, name)
+    for name in ("MPCController", "LinearMPC", "StepInfo", "MPCConfig"):
+        assert getattr(mpc_mod, name) is getattr(auvlab, name)

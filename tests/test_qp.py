@@ -306,3 +306,115 @@ def test_argument_validation():
         QPSolver("no-such-solver")
     with pytest.raises(ConfigurationError, match="Nc"):
         CondensedQPBuilder(3, 4, [1.0], [1.0])
+
+
+# ---------------------------------------------------------------------------------------------
+# Certified answers (polish) and the exact fallback
+# ---------------------------------------------------------------------------------------------
+
+
+def test_polish_returns_the_exact_minimizer_from_rough_multipliers():
+    from auvlab.qp_solver import polish
+
+    data, kw = mpc_problem(3)
+    qp = build(data, kw)
+    ref = QPSolver("quadprog").solve(qp)
+    rough = QPSolver(eps_abs=1e-3, polish=False, check_duality_gap=False).solve(qp)
+    assert np.max(np.abs(rough.z - ref.z)) > 1e-7  # loose tolerance, visibly inexact
+    # Multipliers of the true active set, with the wrong magnitudes: still the exact minimizer.
+    lam_in = np.where(qp.G @ ref.z - qp.h > -1e-9, 1.0, 0.0)
+    lam_box = np.where(ref.z >= qp.ub - 1e-9, 1.0, np.where(ref.z <= qp.lb + 1e-9, -1.0, 0.0))
+    z = polish(qp, lam_in, lam_box)
+    assert z is not None
+    np.testing.assert_allclose(z, ref.z, atol=1e-9)
+    # A wrong active set (nothing active) breaks a bound, so it does not certify.
+    assert polish(qp, np.zeros_like(lam_in), np.zeros_like(lam_box)) is None
+
+
+def test_polished_answers_agree_with_exact_solvers_to_round_off():
+    for seed in range(6):
+        data, kw = mpc_problem(seed, soft=bool(seed % 2))
+        qp = build(data, kw, penalty=1e5)
+        res = QPSolver().solve(qp)
+        assert res.success and res.polished and res.solver == "proxsuite"
+        np.testing.assert_allclose(res.z, QPSolver("daqp").solve(qp).z, atol=1e-9)
+
+
+def test_fallback_answers_when_proxqp_stops():
+    data, kw = mpc_problem(6, Np=20, Nc=20)
+    qp = build(data, kw)
+    res = QPSolver(max_iter=1, fallback=("daqp", "quadprog")).solve(qp)
+    assert (res.success, res.solver, res.primary_status) == (True, "daqp", "max_iter")
+    np.testing.assert_allclose(res.z, QPSolver("quadprog").solve(qp).z, atol=1e-8)
+    # Without a fallback the failure is reported as before.
+    assert QPSolver(max_iter=1).solve(qp).status == "max_iter"
+    with pytest.raises(ConfigurationError, match="fallback"):
+        QPSolver(fallback="osqp")
+
+
+class RecordingSolver(QPSolver):
+    """The controllers' default solver, keeping every QP it is given and its answer."""
+
+    def __init__(self) -> None:
+        super().__init__(max_iter=30, max_iter_in=10, fallback=("daqp", "quadprog"))
+        self.log: list = []
+
+    def solve(self, qp):
+        res = super().solve(qp)
+        self.log.append((qp, res))
+        return res
+
+
+def closed_loop_qps(q_reading: str, Np: int, t_final: float):
+    """Run the paper's loop with a recording solver; return the (QP, result) pairs."""
+    import dataclasses
+
+    from threadpoolctl import threadpool_limits
+
+    import auvlab.paper as paper
+    from auvlab.simulate import simulate_closed_loop
+
+    sc = dataclasses.replace(paper.PaperScenario(), q_reading=q_reading)
+    mpc = sc.controller(Np)
+    mpc.solver = RecordingSolver()
+    x0, u0 = sc.initial_condition()
+    with threadpool_limits(1):
+        res = simulate_closed_loop(mpc, x0, u0, t_final, substeps=sc.substeps)
+    assert all(i.success for i in res.info)
+    return mpc.solver.log
+
+
+def check_moves_against_daqp(log, nu=2):
+    """Every QP: solved, and the first move within 1e-6 of DAQP's (relative to the rate limit)."""
+    daqp = QPSolver("daqp")
+    worst = 0.0
+    for qp, res in log:
+        assert res.success, res.status
+        ref = daqp.solve(qp)
+        if not ref.success:  # DAQP failed (once in 11,520 loop QPs): quadprog is the referee
+            ref = QPSolver("quadprog").solve(qp)
+        assert ref.success
+        worst = max(worst, float(np.max(np.abs(res.z[:nu] - ref.z[:nu]))))  # z = ΔU / rate limit
+    assert worst <= 1e-6
+    return worst
+
+
+def test_exact_penalty_loop_qps_agree_with_daqp():
+    """The 'literal' weight reading at Np = 20 drives the vehicle below its 11 m bound, so the
+    exact penalty (ρ = 1e5) is active: ProxQP alone failed or answered wrongly there. Every
+    captured QP must be solved, with the applied move equal to DAQP's."""
+    log = closed_loop_qps("literal", 20, 45.0)
+    assert sum(res.slack > 1e-6 for _, res in log) >= 10  # the hard regime is exercised
+    assert sum(res.polished for _, res in log) >= 100  # and most answers are ProxQP's
+    check_moves_against_daqp(log)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("q_reading", "Np"), [("literal", 10), ("literal", 20), ("motions_rotations", 10)]
+)
+def test_full_paper_loops_agree_with_daqp(q_reading, Np):
+    """240 s (960 steps) on the weight readings where ProxQP alone failed 18 / 437 / 137 QPs."""
+    log = closed_loop_qps(q_reading, Np, 240.0)
+    assert len(log) == 960
+    check_moves_against_daqp(log)

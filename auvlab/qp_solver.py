@@ -1,0 +1,504 @@
+"""Solving condensed MPC QPs: ProxSuite's dense ProxQP with reused workspaces, certified answers.
+
+:class:`QPSolver` solves a :class:`~auvlab.qp.CondensedQP` with ProxQP (one solver object per
+problem size, updated and warm-started at every call), or with any :mod:`qpsolvers` backend for
+cross-checks. A ProxQP answer is *polished*: the active set read off ProxQP's multipliers is
+solved exactly (one KKT system) and the result is accepted only if it satisfies every constraint
+and every multiplier sign, which certifies it as the exact minimizer of the (strictly convex) QP.
+When ProxQP fails or its answer cannot be certified, an optional exact fallback backend
+(``fallback="daqp"``, a dual active-set method) solves the same QP.
+
+Why this is needed: the soft state bounds carry an exact-penalty weight (ρ = 1e5) that is
+10³–10⁵ times the curvature of the move cost. The multiplier of ``s >= 0`` (or those of the
+state bounds, when the slack is active) is then ≈ ρ, and ProxQP's stopping test, an absolute
+1e-9 on the residuals and 1e-4 on the duality gap, either never passes (status "max_iter" after
+1000+ iterations, up to 0.5 s) or passes at a point whose moves are off by up to 7e-3 of the rate
+limit (on the paper's alternative weight readings, 266 of 960 steps at Np = 10). Tightening the
+gap tolerance only turns wrong answers into "max_iter". Polishing recovers the exact answer from
+the approximate one; the fallback covers the rest.
+
+Examples
+--------
+>>> from auvlab.qp import build_condensed_qp
+>>> qp = build_condensed_qp([1.0, 1.0], [[1.0], [1.0]], [0.0], Q=[1.0], R=[1.0],
+...                         du_min=[-0.5], du_max=[0.5])
+>>> res = QPSolver().solve(qp)
+>>> res.status, res.polished, float(res.du[0])   # unconstrained -2/3, rate limit 0.5
+('solved', True, -0.5)
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+
+from ._validation import check_int, check_positive
+from .exceptions import ConfigurationError, SolverError
+from .qp import CondensedQP
+
+__all__ = ["PROXSUITE_STATUS", "QPResult", "QPSolver", "polish"]
+
+PROXSUITE_STATUS: dict[str, str] = {
+    "PROXQP_SOLVED": "solved",
+    "PROXQP_MAX_ITER_REACHED": "max_iter",
+    "PROXQP_PRIMAL_INFEASIBLE": "infeasible",
+    "PROXQP_DUAL_INFEASIBLE": "dual_infeasible",
+    "PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE": "closest_feasible",
+    "PROXQP_NOT_RUN": "not_run",
+}
+"""ProxSuite status names -> auvlab status strings."""
+
+_QPSOLVERS_DEFAULTS: dict[str, dict[str, float | int | bool]] = {
+    "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
+    # DAQP's default primal_tol (1e-6) returned moves off by up to 7e-3 of the rate limit on
+    # QPs with the 1e5 slack penalty (they violated a state bound by 7e-7 to gain 3e-5 of cost).
+    "daqp": {"primal_tol": 1e-10, "dual_tol": 1e-12},
+    "osqp": {"eps_abs": 1e-9, "eps_rel": 0.0, "max_iter": 200000, "polish": True},
+    "proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0},
+    "piqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
+}
+
+_EXACT_BACKENDS = ("daqp", "quadprog")
+"""qpsolvers backends that are active-set methods (exact up to round-off): valid fallbacks."""
+
+
+@dataclass(frozen=True)
+class QPResult:
+    """Outcome of one QP solve.
+
+    Attributes
+    ----------
+    z : (n,) ndarray
+        Returned solution (scaled variables); NaN-filled when the backend returned nothing.
+    status : str
+        "solved", "max_iter", "infeasible", "dual_infeasible", "closest_feasible", "inaccurate"
+        (ProxQP said solved, but its answer could not be certified, or it violates the
+        constraints by more than ``feasibility_tol``), "failed" (a qpsolvers backend found no
+        solution) or "error".
+    success : bool
+        ``status == "solved"``.
+    iterations : int or None
+        ProxQP iterations, including its inner iterations (None for other backends).
+    objective : float
+        ``½ zᵀ P z + qᵀ z + constant`` at the returned z (inf without a solution).
+    max_violation : float
+        Largest violation of the QP's own constraints at the returned z, computed here
+        (:meth:`CondensedQP.max_violation`).
+    solve_time : float
+        Wall-clock time of the whole solve, fallback included [s].
+    du : (n_du,) ndarray
+        Unscaled moves ΔU.
+    slack : float
+        Slack of the soft state bounds (0.0 without).
+    solver : str
+        Backend whose answer is returned ("proxsuite", or the fallback's name).
+    polished : bool
+        The answer is ProxQP's, certified and made exact by :func:`polish`.
+    primary_status : str or None
+        When the fallback answered: what ProxQP reported ("max_iter", "inaccurate", ...). When
+        no fallback finds a solution either, the result is ProxQP's, with its status.
+    """
+
+    z: np.ndarray
+    status: str
+    success: bool
+    iterations: int | None
+    objective: float
+    max_violation: float
+    solve_time: float
+    du: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    slack: float = 0.0
+    solver: str = "proxsuite"
+    polished: bool = False
+    primary_status: str | None = None
+
+
+def polish(
+    qp: CondensedQP,
+    lam_in: np.ndarray,
+    lam_box: np.ndarray,
+    *,
+    tol: float = 1e-9,
+) -> np.ndarray | None:
+    """The exact minimizer for the active set guessed from multipliers, if it certifies.
+
+    Parameters
+    ----------
+    qp : CondensedQP
+        Without equality rows (``qp.A is None``).
+    lam_in : (m,) ndarray
+        Approximate multipliers of the rows ``G z <= h`` (> 0: active).
+    lam_box : (n,) ndarray
+        Approximate multipliers of ``lb <= z <= ub`` (> 0: upper bound active, < 0: lower).
+    tol : float
+        Relative tolerance of the certificate (primal, dual and KKT residuals).
+
+    Returns
+    -------
+    (n,) ndarray or None
+        The solution, or None when the guess does not certify (wrong or degenerate active set).
+
+    Notes
+    -----
+    With the active rows ``G_A`` and the variables ``F`` fixed at an active bound (value v),
+    solve the equality-constrained KKT system in the free variables f,
+
+    .. math:: \\begin{bmatrix} P_{ff} & G_{Af}^T \\\\ G_{Af} & 0 \\end{bmatrix}
+              \\begin{bmatrix} z_f \\\\ λ_A \\end{bmatrix} =
+              \\begin{bmatrix} -q_f - P_{fF} v \\\\ h_A - G_{AF} v \\end{bmatrix},
+
+    then accept z if ``G z <= h`` and ``lb <= z <= ub`` (to ``tol`` relative to each row's size),
+    ``λ_A >= 0`` and the bound multipliers ``−(P z + q + G_Aᵀ λ_A)_F`` have the right sign (to
+    ``tol`` relative to the multipliers' size). These are the KKT conditions, so for a strictly
+    convex QP the accepted z is its unique minimizer, whatever the accuracy of the multipliers
+    the guess came from. This is OSQP's "solution polishing" (Stellato et al. 2020, "OSQP: an
+    operator splitting solver for quadratic programs", Math. Prog. Comp. 12, sec. 4), used here
+    as a certificate.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from auvlab.qp import CondensedQP
+    >>> qp = CondensedQP(P=np.eye(1), q=np.array([-2.0]), G=None, h=None, A=None, b=None,
+    ...                  lb=np.array([-1.0]), ub=np.array([1.0]), n_du=1, n_slack=0,
+    ...                  scale=np.ones(1))
+    >>> polish(qp, np.zeros(0), np.array([0.9]))   # upper bound active: z = 1
+    array([1.])
+    >>> polish(qp, np.zeros(0), np.array([0.0])) is None   # interior guess z = 2 breaks ub
+    True
+    """
+    n = qp.n
+    P, q, lb, ub = qp.P, qp.q, qp.lb, qp.ub
+    thr_box = 1e-10 * max(1.0, float(np.max(np.abs(lam_box), initial=0.0)))
+    upper = (lam_box > thr_box) & np.isfinite(ub)
+    lower = (lam_box < -thr_box) & np.isfinite(lb)
+    fixed = upper | lower
+    free = ~fixed
+    v = np.zeros(n)
+    v[upper], v[lower] = ub[upper], lb[lower]
+    if qp.G is not None and qp.G.shape[0]:
+        G, h = qp.G, qp.h
+        thr_in = 1e-10 * max(1.0, float(np.max(np.abs(lam_in), initial=0.0)))
+        act = np.flatnonzero(lam_in > thr_in)
+    else:
+        G, h = np.zeros((0, n)), np.zeros(0)
+        act = np.zeros(0, dtype=int)
+    nf, na = int(free.sum()), act.size
+    GA = G[act]
+    z = v.copy()
+    lam = np.zeros(na)
+    if nf:
+        Pf, GAf = P[free], GA[:, free]
+        K = np.zeros((nf + na, nf + na))
+        K[:nf, :nf] = Pf[:, free]
+        K[nf:, :nf] = GAf
+        K[:nf, nf:] = GAf.T
+        rhs = np.concatenate([-q[free] - Pf @ v, h[act] - GA @ v])  # v = 0 on the free set
+        sol = _kkt_solve(K, rhs, tol)
+        if sol is None:
+            return None
+        z[free] = sol[:nf]
+        lam = sol[nf:]
+    elif na and np.any(np.abs(GA @ z - h[act]) > tol * (1.0 + np.abs(h[act]))):
+        return None
+    grad = P @ z + q + GA.T @ lam
+    mu_up, mu_lo = -grad[upper], grad[lower]  # both must be >= 0
+    scale_d = 1.0 + max(
+        float(np.max(np.abs(lam), initial=0.0)),
+        float(np.max(np.abs(grad[fixed]), initial=0.0)),
+        float(np.max(np.abs(q), initial=0.0)),
+    )
+    dtol = 1e-3 * tol * scale_d
+    if np.any(lam < -dtol) or np.any(mu_up < -dtol) or np.any(mu_lo < -dtol):
+        # Degenerate active sets (a row and a bound pinning the same move) have many multiplier
+        # splits; look for a non-negative one: min ‖Nᵀ y + P z + q‖, y >= 0 (NNLS).
+        N = np.vstack([GA, np.eye(n)[upper], -np.eye(n)[lower]])
+        _, rnorm = scipy.optimize.nnls(N.T, -(P @ z + q))
+        if rnorm > 1e-3 * tol * scale_d * np.sqrt(n):
+            return None
+    ptol = tol * (1.0 + np.abs(h))
+    if G.shape[0] and np.any(G @ z - h > ptol):
+        return None
+    btol = tol * (1.0 + np.abs(np.where(np.isfinite(ub), ub, 0.0)))
+    if np.any(z - ub > btol) or np.any(lb - z > btol):
+        return None
+    return z
+
+
+def _kkt_solve(K: np.ndarray, rhs: np.ndarray, tol: float) -> np.ndarray | None:
+    """Solve the KKT system; least squares when it is singular (dependent active rows)."""
+    bound = tol * (1.0 + float(np.max(np.abs(rhs), initial=0.0)))
+    try:
+        sol = np.linalg.solve(K, rhs)
+        if np.all(np.isfinite(sol)) and np.max(np.abs(K @ sol - rhs), initial=0.0) <= bound:
+            return sol
+    except np.linalg.LinAlgError:
+        pass
+    sol = np.linalg.lstsq(K, rhs, rcond=None)[0]
+    if not np.all(np.isfinite(sol)) or np.max(np.abs(K @ sol - rhs), initial=0.0) > bound:
+        return None  # inconsistent: the guessed active rows cannot all hold
+    return sol
+
+
+class QPSolver:
+    """Solve :class:`~auvlab.qp.CondensedQP` problems with ProxSuite or qpsolvers.
+
+    Parameters
+    ----------
+    solver : str, default "proxsuite"
+        "proxsuite" for ProxSuite's dense ProxQP driven directly, or any :mod:`qpsolvers`
+        backend name ("daqp", "quadprog", "osqp", "clarabel", "piqp", "proxqp", …), routed through
+        ``qpsolvers.solve_problem`` (one-shot, for cross-checks).
+    eps_abs : float, default 1e-9
+        ProxQP absolute tolerance (``eps_rel`` is 0).
+    max_iter : int, default 1000
+        ProxQP cap on its outer iterations: a (nearly) infeasible QP fails fast instead of
+        running 10,000 iterations.
+    max_iter_in : int, default 1500
+        ProxQP cap on the inner iterations of each outer one (ProxSuite's default). The
+        iteration count of a failing solve is bounded by ``max_iter · max_iter_in``: one solve
+        with max_iter = 1000 ran 584,060 iterations (128 s) on an exact-penalty QP.
+    warm_start : bool, default True
+        ProxQP: start from the previous result of the same problem size
+        (``WARM_START_WITH_PREVIOUS_RESULT``, set before ``init``).
+    check_duality_gap : bool, default True
+        ProxQP: also require a small duality gap before reporting success.
+    feasibility_tol : float, default 1e-6
+        A "solved" answer whose :attr:`QPResult.max_violation` exceeds this is reported as
+        "inaccurate" (success False).
+    eps_infeasible : float, default 1e-12
+        ProxQP's primal and dual infeasibility tolerances. ProxSuite's default (1e-4) declared
+        feasible soft-constrained QPs with a large exact penalty (ρ ≥ 1e4) infeasible; at 1e-12
+        those solve, and a truly infeasible QP ends at ``max_iter`` instead (status "max_iter").
+    polish : bool, default True
+        ProxQP: certify and refine a "solved" answer with :func:`polish`; an answer that does
+        not certify is "inaccurate" (and goes to the fallback, if any).
+    fallback : str, sequence of str, or None, default None
+        Exact active-set qpsolvers backends ("daqp", "quadprog"), tried in order when ProxQP
+        fails or its answer does not certify. The controllers use ("daqp", "quadprog"): DAQP
+        at tight tolerances failed one of the 11,520 QPs of the paper's loops that quadprog
+        solved.
+    **solver_options
+        Extra keyword arguments for the qpsolvers backend (override auvlab's tight defaults).
+
+    Notes
+    -----
+    ProxSuite 0.8.0 traps handled here: the initial-guess mode is set before ``init`` (setting it
+    after ``init`` and before the first ``solve`` crashes the interpreter); every solve is
+    preceded by ``init`` (new size) or ``update`` (a second ``solve`` without ``update`` on a
+    box-constrained problem returned a wrong answer); Ruiz preconditioning is off (it increased
+    iterations on this problem); the duality gap is checked (default tolerances returned wrong
+    "solved" answers). After a failed solve the workspace is dropped, so the next solve of that
+    size starts cold instead of from a bad iterate.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from auvlab.qp import build_condensed_qp
+    >>> qp = build_condensed_qp([1.0, 1.0], [[1.0], [1.0]], [0.0], Q=[1.0], R=[1.0])
+    >>> res = QPSolver().solve(qp)
+    >>> res.status, round(float(res.du[0]), 6)   # min (1+d)²·2 + d² -> d = -2/3
+    ('solved', -0.666667)
+    >>> QPSolver(max_iter=1, fallback="daqp").solve(qp).solver   # ProxQP stops, DAQP answers
+    'daqp'
+    """
+
+    def __init__(
+        self,
+        solver: str = "proxsuite",
+        *,
+        eps_abs: float = 1e-9,
+        max_iter: int = 1000,
+        max_iter_in: int = 1500,
+        warm_start: bool = True,
+        check_duality_gap: bool = True,
+        feasibility_tol: float = 1e-6,
+        eps_infeasible: float = 1e-12,
+        polish: bool = True,
+        fallback: str | Sequence[str] | None = None,
+        **solver_options: object,
+    ) -> None:
+        if not isinstance(solver, str):
+            raise ConfigurationError(f"solver: expected a solver name, got {solver!r}")
+        self.solver = solver
+        self.eps_abs = check_positive(eps_abs, "eps_abs")
+        self.max_iter = check_int(max_iter, "max_iter", minimum=1)
+        self.max_iter_in = check_int(max_iter_in, "max_iter_in", minimum=1)
+        self.warm_start = bool(warm_start)
+        self.check_duality_gap = bool(check_duality_gap)
+        self.feasibility_tol = check_positive(feasibility_tol, "feasibility_tol")
+        self.eps_infeasible = check_positive(eps_infeasible, "eps_infeasible")
+        self.polish = bool(polish)
+        self.solver_options = dict(solver_options)
+        self._workspaces: dict[tuple[int, int, int], object] = {}
+        if solver == "proxsuite":
+            import proxsuite
+
+            self._proxqp = proxsuite.proxqp
+        if solver != "proxsuite" or fallback is not None:
+            import qpsolvers
+
+            self._qpsolvers = qpsolvers
+            if solver != "proxsuite" and solver not in qpsolvers.available_solvers:
+                raise ConfigurationError(
+                    f"solver: expected 'proxsuite' or one of {qpsolvers.available_solvers}, "
+                    f"got {solver!r}"
+                )
+        chain = () if fallback is None else (fallback,) if isinstance(fallback, str) else fallback
+        chain = tuple(chain)
+        for name in chain:
+            if name not in _EXACT_BACKENDS or name not in qpsolvers.available_solvers:
+                avail = [s for s in _EXACT_BACKENDS if s in qpsolvers.available_solvers]
+                raise ConfigurationError(
+                    f"fallback: expected None or installed exact active-set backends from "
+                    f"{avail}, got {fallback!r}"
+                )
+        self.fallback: tuple[str, ...] = chain
+
+    def reset(self) -> None:
+        """Forget every ProxQP workspace (the next solve of each size starts cold)."""
+        self._workspaces.clear()
+
+    def solve(self, qp: CondensedQP) -> QPResult:
+        """Solve ``qp``; never raises for a solver failure (check :attr:`QPResult.success`).
+
+        Parameters
+        ----------
+        qp : CondensedQP
+
+        Returns
+        -------
+        QPResult
+        """
+        if not isinstance(qp, CondensedQP):
+            raise ConfigurationError(f"qp: expected a CondensedQP, got {type(qp).__name__}")
+        t0 = time.perf_counter()
+        polished = False
+        primary: str | None = None
+        used = self.solver
+        if self.solver == "proxsuite":
+            z, status, iters, polished = self._solve_proxsuite(qp)
+            z, status = self._checked(qp, z, status)
+            if status != "solved" and self.fallback:
+                for name in self.fallback:
+                    zf, sf, _ = self._solve_qpsolvers(qp, name)
+                    zf, sf = self._checked(qp, zf, sf)
+                    if sf == "solved":
+                        primary, used, z, status = status, name, zf, sf
+                        break
+                # else: no backend has a solution (an infeasible QP): ProxQP's status stands
+        else:
+            z, status, iters = self._solve_qpsolvers(qp, self.solver)
+            z, status = self._checked(qp, z, status)
+        t = time.perf_counter() - t0
+        finite = bool(np.all(np.isfinite(z)))
+        return QPResult(
+            z=z,
+            status=status,
+            success=status == "solved",
+            iterations=iters,
+            objective=qp.objective(z) if finite else float("inf"),
+            max_violation=qp.max_violation(z) if finite else float("inf"),
+            solve_time=t,
+            du=qp.delta_u(z),
+            slack=qp.slack(z) if finite else 0.0,
+            solver=used,
+            polished=polished and primary is None,
+            primary_status=primary,
+        )
+
+    def _checked(
+        self, qp: CondensedQP, z: np.ndarray | None, status: str
+    ) -> tuple[np.ndarray, str]:
+        """NaN-fill a missing answer; a "solved" one that violates the constraints is inaccurate."""
+        if z is None or z.shape != (qp.n,) or not np.all(np.isfinite(z)):
+            return np.full(qp.n, np.nan), ("error" if status == "solved" else status)
+        if status == "solved" and qp.max_violation(z) > self.feasibility_tol:
+            status = "inaccurate"
+        return z, status
+
+    def _solve_proxsuite(self, qp: CondensedQP) -> tuple[np.ndarray | None, str, int, bool]:
+        pq = self._proxqp
+        n_eq = 0 if qp.A is None else int(qp.A.shape[0])
+        n_in = 0 if qp.G is None else int(qp.G.shape[0])
+        key = (qp.n, n_eq, n_in)
+        lo = None if qp.G is None else np.full(n_in, -np.inf)
+        ws = self._workspaces.get(key)
+        try:
+            if ws is None:
+                ws = pq.dense.QP(qp.n, n_eq, n_in, True)
+                st = ws.settings
+                st.eps_abs = self.eps_abs
+                st.eps_rel = 0.0
+                st.max_iter = self.max_iter
+                st.max_iter_in = self.max_iter_in
+                st.check_duality_gap = self.check_duality_gap
+                # Trap: at the default 1e-4, a feasible soft-bounded QP with a large exact
+                # penalty was declared PRIMAL_INFEASIBLE (3 of 16 test problems).
+                st.eps_primal_inf = self.eps_infeasible
+                st.eps_dual_inf = self.eps_infeasible
+                st.verbose = False
+                # Trap: the initial-guess mode must be set BEFORE init (else a segfault).
+                st.initial_guess = (
+                    pq.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+                    if self.warm_start
+                    else pq.InitialGuess.NO_INITIAL_GUESS
+                )
+                ws.init(
+                    qp.P, qp.q, qp.A, qp.b, qp.G, lo, qp.h, qp.lb, qp.ub,
+                    compute_preconditioner=False,
+                )  # fmt: skip
+                self._workspaces[key] = ws
+            else:
+                ws.update(
+                    qp.P, qp.q, qp.A, qp.b, qp.G, lo, qp.h, qp.lb, qp.ub,
+                    update_preconditioner=False,
+                )  # fmt: skip
+            ws.solve()
+        except (ValueError, RuntimeError, TypeError) as exc:  # pragma: no cover - defensive
+            self._workspaces.pop(key, None)
+            raise SolverError(f"proxsuite: solve failed with {exc}") from exc
+        info = ws.results.info
+        status = PROXSUITE_STATUS.get(info.status.name, "error")
+        z = np.array(ws.results.x, dtype=float)
+        polished = False
+        if status == "solved" and self.polish and n_eq == 0:
+            lam = np.asarray(ws.results.z, dtype=float)
+            zp = polish(qp, lam[:n_in], lam[n_in:])
+            if zp is None:
+                status = "inaccurate"
+            else:
+                z, polished = zp, True
+        if status != "solved":
+            self._workspaces.pop(key, None)
+        return z, status, int(info.iter), polished
+
+    def _solve_qpsolvers(
+        self, qp: CondensedQP, solver: str
+    ) -> tuple[np.ndarray | None, str, int | None]:
+        qps = self._qpsolvers
+        opts = dict(_QPSOLVERS_DEFAULTS.get(solver, {}))
+        if solver == self.solver:
+            opts.update(self.solver_options)
+        big = 1e20
+        lb = np.where(np.isfinite(qp.lb), qp.lb, -big)
+        ub = np.where(np.isfinite(qp.ub), qp.ub, big)
+        P, G, A = qp.P, qp.G, qp.A
+        if solver not in qps.dense_solvers:  # sparse-only backends (clarabel, osqp)
+            import scipy.sparse as sp
+
+            P = sp.csc_matrix(P)
+            G = None if G is None else sp.csc_matrix(G)
+            A = None if A is None else sp.csc_matrix(A)
+        problem = qps.Problem(P, qp.q, G, qp.h, A, qp.b, lb, ub)
+        try:
+            sol = qps.solve_problem(problem, solver=solver, **opts)
+        except Exception:  # any backend failure is reported as a status, not raised
+            return None, "error", None
+        if not sol.found or sol.x is None:
+            return None, "failed", None
+        return np.asarray(sol.x, dtype=float), "solved", None
