@@ -225,20 +225,58 @@ def discretize(
     >>> dm.G.shape, round(float(dm.h[0]), 6)   # x advances 0.25 m in one sample at 1 m/s
     ((12, 2), 0.25)
     """
+    fast = _zoh_arrays(A, B, dt, drift)
+    if fast is not None:
+        F, G, h, dtf = fast
+        return DiscreteAffineModel(F=F, G=G, h=h, dt=dtf)
     Am, Bm, dtf, dv, meta = _validated(A, B, dt, drift)
-    nx, nu = Bm.shape
+    F, G, h = _zoh(Am, Bm, dtf, dv)
+    return DiscreteAffineModel(F=F, G=G, h=h, dt=dtf, **meta)  # type: ignore[arg-type]
+
+
+def _zoh(
+    A: np.ndarray, B: np.ndarray, dt: float, drift: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(F, G, h) of the exact ZOH, no validation: one expm of the Van Loan matrix (copies)."""
+    nx, nu = B.shape
     M = np.zeros((nx + nu + 1, nx + nu + 1))
-    M[:nx, :nx] = Am
-    M[:nx, nx : nx + nu] = Bm
-    M[:nx, -1] = dv
-    E = scipy.linalg.expm(M * dtf)
-    return DiscreteAffineModel(
-        F=E[:nx, :nx].copy(),
-        G=E[:nx, nx : nx + nu].copy(),
-        h=E[:nx, -1].copy(),
-        dt=dtf,
-        **meta,  # type: ignore[arg-type]
-    )
+    M[:nx, :nx] = A
+    M[:nx, nx : nx + nu] = B
+    M[:nx, -1] = drift
+    M *= dt
+    E = scipy.linalg.expm(M)
+    return E[:nx, :nx].copy(), E[:nx, nx : nx + nu].copy(), E[:nx, -1].copy()
+
+
+def _zoh_arrays(
+    A: object, B: object, dt: object, drift: object
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | None:
+    """The common call with float arrays of matching shapes, checked in a few operations.
+
+    Returns ``None`` for anything else (models, lists, wrong shapes, non-finite entries,
+    dt <= 0), which then goes through the full validation and its error messages.
+    """
+    if not (type(A) is np.ndarray and type(B) is np.ndarray and type(drift) is np.ndarray):
+        return None
+    if not isinstance(dt, float) or not 0.0 < dt < np.inf:
+        return None
+    dt = float(dt)
+    if A.ndim != 2 or B.ndim != 2 or drift.ndim != 1:
+        return None
+    nx, nu = B.shape
+    if A.shape != (nx, nx) or drift.shape != (nx,) or nu == 0 or nx == 0:
+        return None
+    if A.dtype != np.float64 or B.dtype != np.float64 or drift.dtype != np.float64:
+        return None
+    M = np.zeros((nx + nu + 1, nx + nu + 1))
+    M[:nx, :nx] = A
+    M[:nx, nx : nx + nu] = B
+    M[:nx, -1] = drift
+    if not np.isfinite(M).all():
+        return None
+    M *= dt
+    E = scipy.linalg.expm(M)
+    return E[:nx, :nx].copy(), E[:nx, nx : nx + nu].copy(), E[:nx, -1].copy(), dt
 
 
 def euler_discretize(

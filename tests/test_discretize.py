@@ -121,6 +121,29 @@ def test_bad_shapes_and_values() -> None:
         auv.discretize(ct.ss(np.eye(2), np.ones((2, 1)), np.eye(2), 0), np.ones((2, 1)), 0.1)
 
 
+def test_float_array_arguments_are_checked_like_any_other() -> None:
+    """Float ndarrays take a short path; its checks must still reject what the general one does."""
+    A, B, d = np.eye(2), np.ones((2, 1)), np.zeros(2)
+    with pytest.raises(NonFiniteError, match="A"):
+        auv.discretize(np.array([[np.nan, 0.0], [0.0, 1.0]]), B, 0.1, d)
+    with pytest.raises(NonFiniteError, match="B"):
+        auv.discretize(A, np.array([[np.inf], [0.0]]), 0.1, d)
+    with pytest.raises(NonFiniteError, match="drift"):
+        auv.discretize(A, B, 0.1, np.array([0.0, np.nan]))
+    with pytest.raises(DimensionError, match="drift"):
+        auv.discretize(A, B, 0.1, np.zeros(3))
+    with pytest.raises(ConfigurationError, match="dt"):
+        auv.discretize(A, B, np.float64(-0.1), d)
+    with pytest.raises(NonFiniteError, match="dt"):
+        auv.discretize(A, B, np.inf, d)
+    ref = ct.sample_system(ct.ss(-A, B, np.eye(2), 0), np.float64(0.3), method="zoh")
+    dm = auv.discretize(-A, B, np.float64(0.3), d)
+    assert isinstance(dm.dt, float) and dm.dt == 0.3
+    np.testing.assert_allclose(dm.F, ref.A, rtol=1e-13)
+    np.testing.assert_allclose(dm.G, ref.B, rtol=1e-13)
+    np.testing.assert_array_equal(dm.h, 0.0)
+
+
 # --- the linearized AUV ---------------------------------------------------------------------------
 
 _GENERIC = (
