@@ -19,6 +19,7 @@ The function examples reproduce Wang's Example 1.2 (A = 0.8, B = 0.1, C = 1, Np 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -222,26 +223,65 @@ def state_prediction(
     >>> pred.predict([0.0], [0.0], [1.0, 1.0]).round(3).tolist()
     [[0.6, 1.7, 2.8]]
     """
-    Fm, Gm = _system(F, G)
+    fast = _float_arrays(F, G, h)
+    if fast is None:
+        Fm, Gm = _system(F, G)
+        hv = np.zeros(Gm.shape[0]) if h is None else as_vector(h, "h", Gm.shape[0])
+    else:
+        Fm, Gm, hv = fast
     Np_i, Nc_i = _horizons(Np, Nc)
+    return _state_prediction(Fm, Gm, Np_i, Nc_i, hv)
+
+
+def _float_arrays(
+    F: object, G: object, h: object
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(F, G, h) if they are finite float64 ndarrays of matching shapes, else None."""
+    if not (type(F) is np.ndarray and type(G) is np.ndarray and type(h) is np.ndarray):
+        return None
+    if F.ndim != 2 or G.ndim != 2 or h.ndim != 1:
+        return None
+    nx, nu = G.shape
+    if F.shape != (nx, nx) or h.shape != (nx,) or nx == 0 or nu == 0:
+        return None
+    if F.dtype != np.float64 or G.dtype != np.float64 or h.dtype != np.float64:
+        return None
+    if not (np.isfinite(F).all() and np.isfinite(G).all() and np.isfinite(h).all()):
+        return None
+    return F, G, h
+
+
+@lru_cache(maxsize=32)
+def _move_index(Np: int, Nc: int, nx: int, nu: int) -> np.ndarray:
+    """Flat indices into [Su.ravel(), 0] that place block i−j of Su at block (i, j) of Sdu."""
+    i = np.arange(Np)[:, None, None, None]
+    a = np.arange(nx)[None, :, None, None]
+    j = np.arange(Nc)[None, None, :, None]
+    b = np.arange(nu)[None, None, None, :]
+    idx = ((i - j) * nx + a) * nu + b
+    idx = np.where(i >= j, idx, Np * nx * nu)  # the appended zero
+    idx = idx.reshape(Np * nx, Nc * nu)
+    idx.flags.writeable = False
+    return idx
+
+
+def _state_prediction(
+    Fm: np.ndarray, Gm: np.ndarray, Np: int, Nc: int, hv: np.ndarray
+) -> StatePrediction:
+    """:func:`state_prediction` on validated float arrays and horizons (no checks)."""
     nx, nu = Gm.shape
-    hv = np.zeros(nx) if h is None else as_vector(h, "h", nx)
-    Sx = np.empty((Np_i * nx, nx))
-    Sh = np.empty((Np_i * nx, nx))
-    gamma = np.empty((Np_i, nx, nu))  # gamma[i] = Σ_{l<=i} F^l G
-    Fi = np.eye(nx)  # F^i
-    acc = np.zeros((nx, nx))  # Σ_{l<i} F^l
-    for i in range(Np_i):
-        acc = acc + Fi
-        Sh[i * nx : (i + 1) * nx] = acc
-        gamma[i] = acc @ Gm
-        Fi = Fm @ Fi
-        Sx[i * nx : (i + 1) * nx] = Fi
-    Su = gamma.reshape(-1, nu)
-    Sdu = np.zeros((Np_i * nx, Nc_i * nu))
-    for j in range(Nc_i):
-        Sdu[j * nx :, j * nu : (j + 1) * nu] = gamma[: Np_i - j].reshape(-1, nu)
-    return StatePrediction(Sx, Su, Sdu, Sh, Sh @ hv, Np_i, Nc_i, nx, nu)
+    powers = np.empty((Np + 1, nx, nx))  # F^0 .. F^Np, one product per step
+    powers[0] = np.eye(nx)
+    for i in range(Np):
+        np.matmul(Fm, powers[i], out=powers[i + 1])
+    Sx = powers[1:].reshape(Np * nx, nx)
+    Sh = np.cumsum(powers[:Np], axis=0).reshape(Np * nx, nx)  # Σ_{l<i} F^l, summed in order
+    Su = Sh @ Gm  # blocks Σ_{l<i} F^l G
+    ext = np.empty(Np * nx * nu + 1)
+    ext[:-1] = Su.ravel()
+    ext[-1] = 0.0
+    Sdu = ext[_move_index(Np, Nc, nx, nu)]
+    return StatePrediction(Sx, Su, Sdu, Sh, Sh @ hv, Np, Nc, nx, nu)
 
 
 def _check_F_Phi(F: object, Phi: object) -> tuple[np.ndarray, np.ndarray]:

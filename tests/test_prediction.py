@@ -223,6 +223,15 @@ def test_shape_and_finiteness_validation() -> None:
         auv.state_prediction(np.eye(2), np.ones((2, 1)), 3, h=[1.0, 2.0, 3.0])
     with pytest.raises(NonFiniteError, match="A"):
         auv.state_prediction([[np.nan, 0], [0, 1]], np.ones((2, 1)), 3)
+    h = np.zeros(2)  # float ndarrays take a short path that must check just as much
+    with pytest.raises(NonFiniteError, match="A"):
+        auv.state_prediction(np.array([[np.nan, 0], [0, 1]]), np.ones((2, 1)), 3, h=h)
+    with pytest.raises(NonFiniteError, match="B"):
+        auv.state_prediction(np.eye(2), np.array([[np.inf], [0]]), 3, h=h)
+    with pytest.raises(NonFiniteError, match="h"):
+        auv.state_prediction(np.eye(2), np.ones((2, 1)), 3, h=np.array([0.0, np.nan]))
+    with pytest.raises(DimensionError, match="h"):
+        auv.state_prediction(np.eye(2), np.ones((2, 1)), 3, h=np.zeros(3))
     with pytest.raises(DimensionError, match="C"):
         auv.augment_delta_u(np.eye(2), np.ones((2, 1)), np.ones((1, 3)))
     with pytest.raises(NonFiniteError, match="B"):
