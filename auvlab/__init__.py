@@ -51,8 +51,14 @@ from .prediction import (
     unconstrained_delta_u,
 )
 from .qp import CondensedQP, build_condensed_qp
-from .qp_builder import CondensedQPBuilder
+from .qp_builder import (
+    CondensedQPBuilder,
+    input_constraints,
+    rate_bounds_per_step,
+    state_constraints,
+)
 from .qp_solver import QPResult, QPSolver
+from .receding_horizon import planned_inputs, receding_horizon_move
 from .rigid_body import inertia_tensor, rigid_body_coriolis, rigid_body_mass_matrix
 from .simulate import ClosedLoopResult, rk4_step, simulate_closed_loop, simulate_open_loop
 from .vehicles import (
@@ -113,16 +119,20 @@ __all__ = [
     "grading",
     "hydrodynamic_coriolis_forces",
     "inertia_tensor",
+    "input_constraints",
     "input_index",
     "input_vector",
     "kinematics_jacobian",
     "linearize",
     "mass_matrix",
     "paper",
+    "planned_inputs",
     "plotting",
     "prediction_matrices",
     "propulsion_control_forces",
+    "rate_bounds_per_step",
     "receding_horizon_gains",
+    "receding_horizon_move",
     "restoring_forces",
     "rigid_body_coriolis",
     "rigid_body_mass_matrix",
@@ -131,6 +141,7 @@ __all__ = [
     "simulate_closed_loop",
     "simulate_open_loop",
     "skew",
+    "state_constraints",
     "state_derivative",
     "state_derivative_batch",
     "state_index",

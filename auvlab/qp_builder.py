@@ -4,6 +4,11 @@
 :meth:`CondensedQPBuilder.build` turns one sample's prediction ``X = X_free + S ΔU`` into a
 :class:`~auvlab.qp.CondensedQP`. The one-shot :func:`auvlab.qp.build_condensed_qp` wraps it.
 
+The Table 2 limits as plain (unscaled) matrices, for teaching and checking, are
+:func:`rate_bounds_per_step` (box bounds on ΔU), :func:`input_constraints` (absolute input bounds
+through the cumulative sum and u_{−1}) and :func:`state_constraints` (state bounds as rows of the
+prediction): the builder's rows are these, scaled (``tests/test_constraints_public.py``).
+
 Variables are scaled, ``z_du = ΔU / scale``: by default the scale is the per-step rate limit of
 each input, so every scaled move lies in [−1, 1] (raw RPM-and-radian variables gave ProxQP wrong
 "solved" answers, ``reference/proxsuite_notes.md``).
@@ -20,7 +25,7 @@ from .exceptions import ConfigurationError, DimensionError, InfeasibleError
 from .mpc_arguments import bound_vector, check_order, weight_matrix
 from .qp import CondensedQP
 
-__all__ = ["CondensedQPBuilder"]
+__all__ = ["CondensedQPBuilder", "input_constraints", "rate_bounds_per_step", "state_constraints"]
 
 
 class CondensedQPBuilder:
@@ -390,6 +395,198 @@ class CondensedQPBuilder:
             scale=self.scale.copy(),
             constant=const,
         )
+
+
+# ---------------------------------------------------------------------------------------------
+# Table 2 as plain matrices
+
+
+def _bound(value: object, name: str, size: int | None) -> np.ndarray:
+    """A bound vector with ±inf allowed (no NaN); a scalar is one entry."""
+    vec = as_vector(value, name, size, finite=False)
+    if np.any(np.isnan(vec)):
+        i = int(np.flatnonzero(np.isnan(vec))[0])
+        raise ConfigurationError(f"{name}: expected numbers or ±inf, got NaN at index {i}")
+    return vec
+
+
+def rate_bounds_per_step(rate_per_s: object, dt: float, Nc: int) -> tuple[np.ndarray, np.ndarray]:
+    """Box bounds ``lb <= ΔU <= ub`` on the Nc moves from rate limits per second.
+
+    Parameters
+    ----------
+    rate_per_s : (nu,) array_like
+        Limit on |u̇| of each input per second (RPM/s, rad/s), >= 0; ``inf`` for none.
+    dt : float
+        Sample time [s], > 0.
+    Nc : int
+        Control horizon, >= 1.
+
+    Returns
+    -------
+    lb, ub : (Nc·nu,) ndarray
+        ``∓ rate_per_s · dt`` repeated for each move Δu_0 … Δu_{Nc−1} (time-major).
+
+    Raises
+    ------
+    ConfigurationError
+        A negative or NaN limit, ``dt <= 0`` or ``Nc < 1``.
+
+    Notes
+    -----
+    Ghenaati & Aghaei (2016), Table 2, gives the rate limits per second; a move Δu_j acts for one
+    sample, so its bound is the limit times Δt (40 RPM/s → 10 RPM per 0.25 s step).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> lb, ub = rate_bounds_per_step([40.0, np.deg2rad(4.0)], 0.25, 2)
+    >>> ub.round(4).tolist()
+    [10.0, 0.0175, 10.0, 0.0175]
+    """
+    rate = _bound(rate_per_s, "rate_per_s", None)
+    if np.any(rate < 0):
+        i = int(np.flatnonzero(rate < 0)[0])
+        raise ConfigurationError(
+            f"rate_per_s: expected limits >= 0 (magnitudes), got {rate[i]:g} at index {i}"
+        )
+    step = np.tile(rate * check_positive(dt, "dt"), check_int(Nc, "Nc", minimum=1))
+    return -step, step
+
+
+def input_constraints(
+    u_prev: object, u_min: object, u_max: object, Nc: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rows ``G ΔU <= h`` of the absolute input bounds over the control horizon.
+
+    Parameters
+    ----------
+    u_prev : (nu,) array_like
+        The last applied input u_{−1}.
+    u_min, u_max : (nu,) array_like
+        Absolute bounds, ``-inf`` / ``inf`` where an input has none (no row).
+    Nc : int
+        Control horizon, >= 1.
+
+    Returns
+    -------
+    G : (m, Nc·nu) ndarray
+    h : (m,) ndarray
+        First one row ``(L ΔU)_j,i <= u_max,i − u_{−1},i`` per step j and input i with a finite
+        upper bound, then one row ``−(L ΔU)_j,i <= −(u_min,i − u_{−1},i)`` per finite lower bound;
+        each block time-major (step, then input).
+
+    Raises
+    ------
+    DimensionError
+        Vectors of different lengths.
+    InfeasibleError
+        ``u_min > u_max`` somewhere.
+
+    Notes
+    -----
+    Ghenaati & Aghaei (2016), Table 2, through eq. (14): u_j = u_{−1} + Σ_{m≤j} Δu_m =
+    u_{−1} + (L ΔU)_j with the cumulative-sum matrix L = tril(1_{Nc×Nc}) ⊗ I_nu. After Nc the input
+    is held, so the rows of step Nc−1 also cover the rest of the prediction horizon. These are the
+    rows :class:`~auvlab.qp.CondensedQPBuilder` builds (there in scaled variables, and relaxed
+    when u_{−1} lies outside the bounds; with u_{−1} outside, these rows exclude ΔU = 0).
+
+    Examples
+    --------
+    >>> G, h = input_constraints([1.0], [0.0], [2.0], 2)
+    >>> G.tolist(), h.tolist()
+    ([[1.0, 0.0], [1.0, 1.0], [-1.0, 0.0], [-1.0, -1.0]], [1.0, 1.0, 1.0, 1.0])
+    """
+    up = as_vector(u_prev, "u_prev")
+    nu = up.size
+    lo = _bound(u_min, "u_min", nu)
+    hi = _bound(u_max, "u_max", nu)
+    check_order(lo, hi, "u_min", "u_max")
+    Nc = check_int(Nc, "Nc", minimum=1)
+    L = np.kron(np.tril(np.ones((Nc, Nc))), np.eye(nu))
+    rows_hi = np.tile(np.isfinite(hi), Nc)
+    rows_lo = np.tile(np.isfinite(lo), Nc)
+    G = np.vstack([L[rows_hi], 0.0 - L[rows_lo]])  # 0.0 - L: no -0.0 entries
+    h = np.concatenate([np.tile(hi - up, Nc)[rows_hi], -np.tile(lo - up, Nc)[rows_lo]])
+    return G, h
+
+
+def state_constraints(
+    X_free: object,
+    S: object,
+    nx: int,
+    state_index: Sequence[int],
+    x_min: object,
+    x_max: object,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rows ``G ΔU <= h`` of bounds on chosen states over the prediction horizon.
+
+    Parameters
+    ----------
+    X_free : (Np·nx,) array_like
+        Predicted states 1 … Np with ΔU = 0 (time-major).
+    S : (Np·nx, Nc·nu) array_like
+        Sensitivity, ``X = X_free + S ΔU``.
+    nx : int
+        Number of states.
+    state_index : sequence of int
+        The bounded states (distinct indices in [0, nx)).
+    x_min, x_max : (len(state_index),) array_like
+        Their bounds, ``-inf`` / ``inf`` for a side without one (no row).
+
+    Returns
+    -------
+    G : (m, Nc·nu) ndarray
+    h : (m,) ndarray
+        First the upper rows ``S_r ΔU <= x_max − X_free,r``, then the lower rows
+        ``−S_r ΔU <= −(x_min − X_free,r)``, each block time-major (step 1 … Np, then the bounded
+        states in ``state_index`` order), one row per finite bound.
+
+    Raises
+    ------
+    DimensionError
+        Inconsistent shapes.
+    ConfigurationError
+        An index outside [0, nx) or repeated.
+    InfeasibleError
+        ``x_min > x_max`` somewhere.
+
+    Notes
+    -----
+    Ghenaati & Aghaei (2016), Table 2 (pitch within ±30°, depth "interaction" 11 m) applied to the
+    predicted states of eq. (14). These are the hard rows of
+    :class:`~auvlab.qp.CondensedQPBuilder` (unscaled, without the slack column of soft bounds).
+
+    Examples
+    --------
+    >>> G, h = state_constraints([0.5, 2.0, 0.7, 2.5], [[1.0], [0.0], [2.0], [1.0]], 2, [0],
+    ...                          [-1.0], [1.0])
+    >>> G.ravel().tolist(), h.round(6).tolist()
+    ([1.0, 2.0, -1.0, -2.0], [0.5, 0.3, 1.5, 1.7])
+    """
+    nx = check_int(nx, "nx", minimum=1)
+    Xf = as_vector(X_free, "X_free")
+    if Xf.size % nx:
+        raise DimensionError(
+            f"X_free: expected a length that is a multiple of nx = {nx}, got {Xf.shape}"
+        )
+    Np = Xf.size // nx
+    Sm = as_matrix(S, "S", (Np * nx, None))
+    idx = np.asarray(state_index, dtype=int).reshape(-1)
+    if np.any((idx < 0) | (idx >= nx)) or np.unique(idx).size != idx.size:
+        raise ConfigurationError(
+            f"state_index: expected distinct indices in [0, {nx}), got {idx.tolist()}"
+        )
+    lo = _bound(x_min, "x_min", idx.size)
+    hi = _bound(x_max, "x_max", idx.size)
+    check_order(lo, hi, "x_min", "x_max")
+    rows = (np.arange(Np)[:, None] * nx + idx[None, :]).reshape(-1)
+    hi_t, lo_t = np.tile(hi, Np), np.tile(lo, Np)
+    up, dn = np.isfinite(hi_t), np.isfinite(lo_t)
+    S_r, X_r = Sm[rows], Xf[rows]
+    G = np.vstack([S_r[up], -S_r[dn]])
+    h = np.concatenate([hi_t[up] - X_r[up], -(lo_t[dn] - X_r[dn])])
+    return G, h
 
 
 def _is_diag(mat: np.ndarray) -> bool:

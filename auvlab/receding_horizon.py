@@ -24,11 +24,17 @@ import numpy as np
 import scipy.linalg
 
 from ._validation import as_vector, check_int
-from .exceptions import ConfigurationError
+from .exceptions import ConfigurationError, DimensionError
 from .qp_builder import CondensedQPBuilder
 from .qp_solver import QPResult, QPSolver
 
-__all__ = ["RecedingHorizon", "StepInfo", "default_solver"]
+__all__ = [
+    "RecedingHorizon",
+    "StepInfo",
+    "default_solver",
+    "planned_inputs",
+    "receding_horizon_move",
+]
 
 
 _MOVE_TOL = 1e-9
@@ -83,6 +89,94 @@ class StepInfo:
     planned_inputs: np.ndarray
     terminal: str = "Q"
     qp_solver: str = "proxsuite"
+
+
+def _moves(delta_u: object, u_prev: object) -> tuple[np.ndarray, np.ndarray]:
+    """ΔU as (Nc, nu) moves and u_prev as (nu,), validated."""
+    up = as_vector(u_prev, "u_prev")
+    du = as_vector(delta_u, "delta_u")
+    if du.size == 0 or du.size % up.size:
+        raise DimensionError(
+            f"delta_u: expected Nc·nu entries (a positive multiple of nu = len(u_prev) = "
+            f"{up.size}), got shape {du.shape}"
+        )
+    return du.reshape(-1, up.size), up
+
+
+def receding_horizon_move(delta_u: object, u_prev: object) -> np.ndarray:
+    """The input to apply now: the previous input plus the FIRST move of the plan.
+
+    Parameters
+    ----------
+    delta_u : (Nc·nu,) array_like
+        The planned moves ΔU = [Δu_0; Δu_1; …; Δu_{Nc−1}], time-major (e.g.
+        :attr:`auvlab.qp_solver.QPResult.du`).
+    u_prev : (nu,) array_like
+        The input applied on the previous sample, u_{k−1}.
+
+    Returns
+    -------
+    u : (nu,) ndarray
+        ``u_k = u_{k−1} + Δu_0``.
+
+    Raises
+    ------
+    DimensionError
+        ``len(delta_u)`` is not a positive multiple of ``len(u_prev)``.
+    NonFiniteError
+        A NaN or infinite entry.
+
+    Notes
+    -----
+    The receding-horizon principle (Wang 2009, sec. 1.3; Ghenaati & Aghaei 2016, sec. 3): of the
+    optimal plan only the first move is applied; at the next sample the problem is solved again
+    from the measured state. :class:`RecedingHorizon` applies this move after checking it against
+    the hard limits.
+
+    Examples
+    --------
+    >>> receding_horizon_move([1.0, 10.0, 2.0, 20.0], [0.5, 5.0]).tolist()
+    [1.5, 15.0]
+    """
+    moves, up = _moves(delta_u, u_prev)
+    return up + moves[0]
+
+
+def planned_inputs(delta_u: object, u_prev: object) -> np.ndarray:
+    """The plan in absolute inputs: ``u_j = u_{k−1} + Δu_0 + … + Δu_j``, j = 0 … Nc−1.
+
+    Parameters
+    ----------
+    delta_u : (Nc·nu,) array_like
+        Time-major moves, as in :func:`receding_horizon_move`.
+    u_prev : (nu,) array_like
+        u_{k−1}.
+
+    Returns
+    -------
+    U : (nu, Nc) ndarray
+        One row per input, one column per planned step (after Nc the input is held at the last
+        column). :attr:`StepInfo.planned_inputs` holds this for the applied plan.
+
+    Raises
+    ------
+    DimensionError
+        ``len(delta_u)`` is not a positive multiple of ``len(u_prev)``.
+    NonFiniteError
+        A NaN or infinite entry.
+
+    Notes
+    -----
+    The cumulative sum of eq. (14) of Ghenaati & Aghaei (2016), U = 1 ⊗ u_{−1} + L ΔU with
+    L = tril(1_{Nc×Nc}) ⊗ I_nu.
+
+    Examples
+    --------
+    >>> planned_inputs([1.0, 10.0, 2.0, 20.0], [0.5, 5.0]).tolist()
+    [[1.5, 3.5], [15.0, 35.0]]
+    """
+    moves, up = _moves(delta_u, u_prev)
+    return (up + np.cumsum(moves, axis=0)).T
 
 
 def default_solver(solver: str | QPSolver) -> QPSolver:
