@@ -103,6 +103,9 @@ def state_derivative(x: object, u: object, vehicle: NPSAUV | None = None) -> np.
     ν̇ = M⁻¹ (τ_control + τ_h + τ_crossflow + τ_hs), η̇ = J(η) ν: MSS ``npsauv.m`` (Fossen) for the
     forces, the paper's eqs. (1)–(3) corrected for the kinematics.
 
+    The evaluation is the single-point form of :func:`state_derivative_batch` (the one the RK4
+    plant uses), equal to a batch column to round-off (≤ 1e-12 relative, elementwise).
+
     Examples
     --------
     >>> import auvlab as auv
@@ -115,7 +118,7 @@ def state_derivative(x: object, u: object, vehicle: NPSAUV | None = None) -> np.
     u = as_vector(u, "u", N_INPUTS, labels=INPUTS)
     if abs(np.cos(x[4])) < THETA_SINGULARITY_MARGIN:
         euler_rate_matrix(x[3], x[4])  # raises SingularityError naming theta
-    return state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]
+    return _state_derivative_one(x, u, vehicle)
 
 
 def state_derivative_batch(X: np.ndarray, U: np.ndarray, vehicle: NPSAUV) -> np.ndarray:

@@ -35,7 +35,7 @@ import numpy as np
 
 from ._validation import as_vector, check_choice
 from .conventions import INPUTS, STATES, StateIdx
-from .dynamics import check_vehicle, state_derivative_batch
+from .dynamics import _state_derivative_one, check_vehicle, state_derivative_batch
 from .exceptions import ConfigurationError, DimensionError, NonFiniteError
 from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
 
@@ -210,11 +210,11 @@ def linearize(
     -----
     The drift is f(x0, u0) (corrected eq. 11, see the module docstring). For the vehicle it is
     computed as in :func:`auvlab.dynamics.state_derivative`, so ``drift`` equals
-    ``state_derivative(x0, u0)`` exactly. For the vehicle the cost is two calls of
-    :func:`~auvlab.dynamics.state_derivative_batch` (the drift, then all perturbed points at
-    once): about 0.2 ms, ten times less than ``control.linearize``. Step per variable:
-    h_j = ε^{1/3}·max(|z_j|, 1) (central) or ε^{1/2}·max(|z_j|, 1) (forward); Nocedal & Wright
-    (2006), *Numerical Optimization*, sec. 8.1.
+    ``state_derivative(x0, u0)`` exactly. For the vehicle the cost is one single-point
+    evaluation (the drift) and one call of :func:`~auvlab.dynamics.state_derivative_batch` (all
+    perturbed points at once): about 0.15 ms, over ten times less than ``control.linearize``.
+    Step per variable: h_j = ε^{1/3}·max(|z_j|, 1) (central) or ε^{1/2}·max(|z_j|, 1)
+    (forward); Nocedal & Wright (2006), *Numerical Optimization*, sec. 8.1.
 
     Examples
     --------
@@ -249,7 +249,7 @@ def linearize(
         if abs(np.cos(x[StateIdx.THETA])) < THETA_SINGULARITY_MARGIN:
             euler_rate_matrix(x[StateIdx.PHI], x[StateIdx.THETA])  # raises, naming theta
         # exactly what the validated state_derivative(x, u, vehicle) computes, minus its checks
-        drift = state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]
+        drift = _state_derivative_one(x, u, vehicle)
 
         def fbatch(X: np.ndarray, U: np.ndarray) -> np.ndarray:
             return state_derivative_batch(X, U, vehicle)
