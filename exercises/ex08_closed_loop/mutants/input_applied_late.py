@@ -1,0 +1,51 @@
+"""The plant integrated with u_(k−1) on [t_k, t_k + dt): the new input arrives a step late.
+
+A plausible wrong answer for the honesty checks: integrating before updating the input (or with
+the wrong variable) delays every input by one sample. The controller still sees the right
+u_(k−1); the trajectory differs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auvlab.receding_horizon import planned_inputs, receding_horizon_move
+from auvlab.simulate import ClosedLoopResult, rk4_step
+
+__all__ = ["planned_inputs", "receding_horizon_move", "simulate_closed_loop"]
+
+CAUGHT_BY = ["test_closed_loop_trajectory", "test_closed_loop_of_the_paper_mpc"]
+
+
+def simulate_closed_loop(
+    controller, x0, u0, t_final, *, substeps=5, progress=False, label="", stop_on_nonfinite=True
+):
+    """The loop integrating with the previous input."""
+    dt = float(controller.dt)
+    n = round(t_final / dt)
+    if n < 1:
+        raise ValueError(f"t_final: expected at least one sample, got {t_final}")
+    x = np.full((12, n + 1), np.nan)
+    u = np.full((5, n), np.nan)
+    x[:, 0] = x0
+    infos = []
+    u_prev = np.asarray(u0, dtype=float)
+    for k in range(n):
+        u_k, info = controller.step(x[:, k], u_prev)
+        infos.append(info)
+        u[:, k] = u_k
+        x[:, k + 1] = rk4_step(x[:, k], u_prev, dt, controller.vehicle, substeps)
+        if not np.all(np.isfinite(x[:, k + 1])):
+            if stop_on_nonfinite:
+                raise ValueError(f"state not finite at step {k + 1}")
+            break
+        u_prev = u_k
+    return ClosedLoopResult(
+        t=dt * np.arange(n + 1),
+        x=x,
+        u=u,
+        dt=dt,
+        info=tuple(infos),
+        x_ref=getattr(controller, "x_ref", None),
+        label=label,
+    )
