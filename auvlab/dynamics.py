@@ -164,7 +164,7 @@ def state_derivative_batch(X: np.ndarray, U: np.ndarray, vehicle: NPSAUV) -> np.
     v1, w1 = cf * v - sf * w, sf * v + cf * w  # R_zyx ν = Rz(ψ) Ry(θ) Rx(φ) ν, right to left
     x2, z2 = ct * u + st * w1, ct * w1 - st * u
     a = sf * q + cf * r
-    eta_dot = np.stack(
+    eta_dot = np.array(  # = np.stack of equal-shape rows, in one C call
         (cp * x2 - sp * v1, sp * x2 + cp * v1, z2, p + st * a / ct, cf * q - sf * r, a / ct)
     )
     fast = _compiled(vehicle)
@@ -208,7 +208,7 @@ def _signals(
     u = X[6]
     thrust, u_eps, u2_eps = propeller_terms(vehicle, u, U[4])
     rows = (*X[6:], U[0], U[1], U[2] + U[3], u_eps, u2_eps, thrust, u * u, np.ones_like(u))
-    return np.stack((*rows, st, ctsf, ctcf))
+    return np.array((*rows, st, ctsf, ctcf))  # rows of equal shape: np.stack in one C call
 
 
 def _fit(vehicle: NPSAUV) -> tuple[np.ndarray, np.ndarray] | None:

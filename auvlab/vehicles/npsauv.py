@@ -364,7 +364,7 @@ def crossflow_forces(vehicle: NPSAUV, nu: np.ndarray) -> np.ndarray:
     else:
         M = -Z_moment  # dM = −x_L·dZ
     zero = np.zeros_like(Y)
-    return np.stack([zero, Y, Z, zero, M, N])
+    return np.array((zero, Y, Z, zero, M, N))  # np.stack of equal-shape rows, one C call
 
 
 def restoring_forces(vehicle: NPSAUV, eta: np.ndarray) -> np.ndarray:
