@@ -22,7 +22,7 @@ from threadpoolctl import threadpool_limits
 
 from ._validation import as_matrix, as_vector, check_int, check_positive
 from .conventions import INPUTS, N_INPUTS, N_STATES, STATES
-from .dynamics import _state_derivative_one, state_derivative_batch
+from .dynamics import _state_derivative_one
 from .exceptions import ConfigurationError, NonFiniteError
 from .vehicles.npsauv import NPSAUV
 
@@ -46,15 +46,9 @@ class Controller(Protocol):
         ...
 
 
-_BATCH = state_derivative_batch
-
-
 def _f(x: np.ndarray, u: np.ndarray, vehicle: NPSAUV) -> np.ndarray:
     # The single-point path of auvlab.dynamics (equal to state_derivative_batch on one column to
-    # round-off). If this module's state_derivative_batch has been replaced (the failure-path
-    # tests inject NaN through it), the plant evaluates through the replacement.
-    if state_derivative_batch is not _BATCH:
-        return state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]
+    # round-off).
     return _state_derivative_one(x, u, vehicle)
 
 

@@ -219,15 +219,15 @@ def test_nan_in_the_model_jacobian_is_a_clear_error(slow_start, monkeypatch):
 
 def test_nan_in_the_plant_stops_the_run_with_the_time(slow_start, monkeypatch):
     x0, u0 = slow_start
-    real = auvlab.simulate.state_derivative_batch
+    real = auvlab.simulate._f  # the plant's model evaluation
     calls = {"n": 0}
 
-    def nan_later(X, U, vehicle):
+    def nan_later(x, u, vehicle):
         calls["n"] += 1
-        out = real(X, U, vehicle)
+        out = real(x, u, vehicle)
         return out * np.nan if calls["n"] > 12 else out  # inside the first sample (20 calls)
 
-    monkeypatch.setattr(auvlab.simulate, "state_derivative_batch", nan_later)
+    monkeypatch.setattr(auvlab.simulate, "_f", nan_later)
     with pytest.raises(NonFiniteError, match=r"non-finite at t = 0.25 s \(step 1\)") as exc:
         simulate_closed_loop(paper_controller(), x0, u0, 1.0)
     assert isinstance(exc.value, AuvlabError) and isinstance(exc.value, ValueError)
