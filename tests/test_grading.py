@@ -132,9 +132,117 @@ def test_expect_raises_messages_and_not_implemented():
 
 
 # ------------------------------------------------------------------------------------------------
+# the student fixture's argument guard (in process)
+
+GUARDED_SOURCE = """
+import numpy as np
+from auvlab.kinematics import skew
+
+GAIN = 2.0
+__all__ = ["wrap_to_pi", "scaled", "Helper", "GAIN"]
+from auvlab.kinematics import wrap_to_pi  # a re-export named in __all__, as the reference does
+
+
+class Helper:
+    def __init__(self, a):
+        self.a = a
+
+
+def _zero_middle(a):
+    a[1] = 0.0
+    return a
+
+
+def scaled(a, *rest, gain=GAIN, **options):
+    return _zero_middle(np.array(a, dtype=float)) * gain
+
+
+def fill(a, table):
+    table["k"].append(1)
+    return _zero_middle(a)
+
+
+def fails(a):
+    a[0] = 9.0
+    raise KeyError("own error")
+"""
+
+
+def _guarded_student():
+    import types
+
+    from auvlab.grading.mutation import GuardedModule
+
+    module = types.ModuleType("student")
+    exec(GUARDED_SOURCE, module.__dict__)
+    return module, GuardedModule(module)
+
+
+def test_guard_reports_function_argument_and_first_change():
+    from auvlab.grading.mutation import ArgumentMutatedError
+
+    _module, student = _guarded_student()
+    a = np.array([[1.0, 2.0], [3.0, np.nan]])
+    with pytest.raises(ArgumentMutatedError) as info:
+        student.fill(a, {"k": []})
+    # `a` is checked first (signature order); a[1] = 0 zeroed row 2, first changed entry [1, 0]
+    assert str(info.value) == (
+        "your function fill changed its argument `a` in place (index [1, 0]: 3.0 -> 0.0); "
+        "return a new array instead"
+    )
+    with pytest.raises(ArgumentMutatedError) as info:
+        student.fill(table={"k": [0]}, a=np.zeros(3))
+    assert (
+        "fill changed its argument `table` in place (key 'k': length 1 -> 2); return a new dict"
+        in (str(info.value))
+    )
+    with pytest.raises(ArgumentMutatedError) as info:
+        student.fill([1, 2, 3], {"k": [0]})
+    assert "`a` in place (index [1]: 2 -> 0.0); return a new list instead" in str(info.value)
+
+
+def test_guard_keeps_classes_constants_helpers_and_signatures():
+    import inspect
+
+    module, student = _guarded_student()
+    assert student.Helper is module.Helper and student.GAIN == 2.0
+    assert student.skew is auv.kinematics.skew  # an imported helper is not wrapped
+    assert student.np is np and student._zero_middle is module._zero_middle
+    assert student.scaled is not module.scaled and student.scaled.__name__ == "scaled"
+    assert inspect.signature(student.scaled) == inspect.signature(module.scaled)
+    # internal calls (and the function's own copies) are not checked; NaN equals NaN
+    a = np.array([1.0, np.nan, 3.0])
+    np.testing.assert_array_equal(student.scaled(a, 1, gain=1.0, flag=[1]), [1.0, 0.0, 3.0])
+    # the re-export named in __all__ is wrapped too (the reference solution goes through it)
+    assert student.wrap_to_pi is not auv.wrap_to_pi and student.wrap_to_pi(4.0) == auv.wrap_to_pi(
+        4.0
+    )
+    # the student's own exceptions pass unchanged (the mutation is not reported over them)
+    with pytest.raises(KeyError, match="own error"):
+        student.fails(np.zeros(2))
+    # rebinding in the module is seen; writes go to the module
+    module.GAIN = 3.0
+    student.EXTRA = 1
+    assert student.GAIN == 3.0 and module.EXTRA == 1
+    assert "scaled" in dir(student)
+
+
+def test_classify_argument_mutation_as_failed():
+    from auvlab.grading.mutation import ArgumentMutatedError
+    from auvlab.grading.plugin import classify_exception
+
+    entries = [("/tmp/j/student.py", 3, "skew")]
+    assert classify_exception(ArgumentMutatedError("your function skew ..."), entries) == (
+        "failed",
+        "your function skew ...",
+    )
+
+
+# ------------------------------------------------------------------------------------------------
 # a synthetic exercise and hostile students, graded in one child process
 
 DEMO_TESTS = '''
+import numpy as np
 import pytest
 
 import auvlab as auv
@@ -153,7 +261,7 @@ def test_wrap(student, angle):
 
 @pytest.mark.points(1, timeout=TIMEOUT)
 def test_behave(student):
-    student.behave()
+    student.behave(np.array([1.0, 2.0, 3.0]))
 
 
 @pytest.mark.points(3)
@@ -186,6 +294,7 @@ BEHAVIOURS = {
     "lingering_thread": (
         "import threading, time\n    threading.Thread(target=time.sleep, args=(3600,)).start()"
     ),
+    "mutates": "a[1] = 0.0\n    return a",
 }
 
 IMPORT_FAILURES = {
@@ -199,7 +308,7 @@ TIMEOUT = 1.0
 
 
 def _student(behaviour: str) -> str:
-    return GOOD_WRAP + f"\n\ndef behave():\n    {behaviour}\n"
+    return GOOD_WRAP + f"\n\ndef behave(a=None):\n    {behaviour}\n"
 
 
 @pytest.fixture(scope="module")
@@ -223,7 +332,7 @@ def demo(tmp_path_factory) -> dict:
     students["wrong"] = root / "students" / "wrong" / "student.py"
     students["wrong"].parent.mkdir(parents=True)
     students["wrong"].write_text(
-        "def wrap_to_pi(angle):\n    return angle\n\ndef behave():\n    pass\n"
+        "def wrap_to_pi(angle):\n    return angle\n\ndef behave(a=None):\n    pass\n"
     )
     students["vandal"] = root / "students" / "vandal" / "student.py"
     students["vandal"].parent.mkdir(parents=True)
@@ -291,6 +400,14 @@ def test_reference_student_reexports_the_library(demo):
         ("stub", "not attempted", ["not attempted: behave still raises NotImplementedError"]),
         ("own_assert", "error", ["your code raised AssertionError: my own check"]),
         ("lingering_thread", "passed", []),
+        (
+            "mutates",
+            "failed",
+            [
+                "your function behave changed its argument `a` in place (index [1]: 2.0 -> 0.0);"
+                " return a new array instead"
+            ],
+        ),
     ],
 )
 def test_hostile_behaviour_is_reported_per_test(demo, key, status, needles):
@@ -356,7 +473,7 @@ def test_student_cannot_modify_the_graders_files(demo):
 def test_student_module_is_imported_fresh_each_run(tmp_path, demo):
     exercise = demo["_exercise"]
     path = tmp_path / "student.py"
-    path.write_text("def wrap_to_pi(angle):\n    return angle\n\ndef behave():\n    pass\n")
+    path.write_text("def wrap_to_pi(angle):\n    return angle\n\ndef behave(a=None):\n    pass\n")
     first = grade(exercise, path)
     path.write_text(_student("return None"))
     second = grade(exercise, path)

@@ -8,7 +8,8 @@ Modules: :mod:`~auvlab.grading.assertions` (messages that name the inputs and sa
 :mod:`~auvlab.grading.exercises` (where exercises are, their ``REFERENCE`` table and mutants),
 :mod:`~auvlab.grading.plugin` (the pytest plugin), :mod:`~auvlab.grading.runner` (the child
 process, timeouts, restarts), :mod:`~auvlab.grading.report` (score table, Gradescope JSON),
-:mod:`~auvlab.grading.honesty` (the checks CI runs on every exercise).
+:mod:`~auvlab.grading.honesty` (the checks CI runs on every exercise),
+:mod:`~auvlab.grading.mutation` (the ``student`` fixture's check that arguments stay unchanged).
 
 Examples
 --------

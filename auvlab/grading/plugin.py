@@ -13,7 +13,8 @@ plugin
 - interrupts a test that runs longer than its limit (``SIGALRM`` where the OS has it; the parent
   process also watches the clock and kills the child, which covers code that blocks the signal,
   catches ``BaseException`` or sits in a long C call);
-- classifies each test as ``"passed"``, ``"failed"`` (an assertion in the test: a wrong answer),
+- classifies each test as ``"passed"``, ``"failed"`` (an assertion in the test: a wrong answer,
+  or a student function that changed an argument in place),
   ``"not attempted"`` (``NotImplementedError``: the stub is untouched), ``"error"`` (the student's
   code raised something else, called ``sys.exit``, or could not be imported) or ``"timeout"``, with
   a one-paragraph message naming the student function and line where it went wrong;
@@ -51,6 +52,7 @@ from typing import IO, Any
 import pytest
 
 from ._common import DEFAULT_TIMEOUT, MAX_OUTPUT_CHARS, STATUSES, STUDENT_FILE
+from .mutation import ArgumentMutatedError, GuardedModule
 
 __all__ = [
     "DEFAULT_TIMEOUT",
@@ -163,6 +165,8 @@ def classify_exception(
         What a student reads.
     """
     student = _student_frames(entries)
+    if isinstance(exc, ArgumentMutatedError):
+        return "failed", str(exc)
     if isinstance(exc, NotImplementedError):
         if student:
             first, last = student[0][2], student[-1][2]
@@ -507,8 +511,13 @@ def _import_student(state: _State, path: Path) -> ModuleType:
 
 @pytest.fixture(scope="module")
 def student(request: pytest.FixtureRequest) -> ModuleType:
-    """The student's module: ``student.py`` beside the test file, imported fresh from its path."""
-    return _import_student(_state(request.config), Path(str(request.path)).parent / STUDENT_FILE)
+    """The student's module: ``student.py`` beside the test file, imported fresh from its path.
+
+    Its public functions come wrapped (:class:`~auvlab.grading.mutation.GuardedModule`): a call
+    that changes an array, list or dict argument in place fails the test that made it.
+    """
+    path = Path(str(request.path)).parent / STUDENT_FILE
+    return GuardedModule(_import_student(_state(request.config), path))
 
 
 # ---------------------------------------------------------------------------------------------
