@@ -114,18 +114,18 @@ class CondensedQP:
         Returns 0.0 when every constraint holds.
         """
         z = np.asarray(z, dtype=float)
-        if z.shape != (self.n,) or not np.all(np.isfinite(z)):
+        n, ndu = self.q.shape[0], self.n_du
+        if z.shape != (n,) or not np.isfinite(z).all():
             return float("inf")
-        unit = np.ones(self.n)
-        unit[: self.n_du] = self.scale
-        viol = [0.0]
-        viol.append(float(np.max(np.maximum(self.lb - z, 0.0) * unit, initial=0.0)))
-        viol.append(float(np.max(np.maximum(z - self.ub, 0.0) * unit, initial=0.0)))
+        over = np.maximum(self.lb - z, z - self.ub)  # > 0 outside the bounds
+        worst = max(0.0, float((over[:ndu] * self.scale).max()) if ndu else 0.0)
+        if n > ndu:
+            worst = max(worst, float(over[ndu:].max()))
         if self.G is not None and self.G.shape[0]:
-            viol.append(float(np.max(self.G @ z - self.h, initial=0.0)))
+            worst = max(worst, float((self.G @ z - self.h).max()))
         if self.A is not None and self.A.shape[0]:
-            viol.append(float(np.max(np.abs(self.A @ z - self.b), initial=0.0)))
-        return max(viol)
+            worst = max(worst, float(np.abs(self.A @ z - self.b).max()))
+        return worst
 
 
 def build_condensed_qp(

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.optimize
+from scipy.linalg.lapack import dgesv
 
 from .qp import CondensedQP
 
@@ -69,74 +70,71 @@ def polish(
     >>> polish(qp, np.zeros(0), np.array([0.0])) is None   # interior guess z = 2 breaks ub
     True
     """
-    n = qp.n
     P, q, lb, ub = qp.P, qp.q, qp.lb, qp.ub
-    thr_box = 1e-10 * max(1.0, float(np.max(np.abs(lam_box), initial=0.0)))
-    upper = (lam_box > thr_box) & np.isfinite(ub)
-    lower = (lam_box < -thr_box) & np.isfinite(lb)
-    fixed = upper | lower
-    free = ~fixed
-    v = np.zeros(n)
-    v[upper], v[lower] = ub[upper], lb[lower]
-    if qp.G is not None and qp.G.shape[0]:
-        G, h = qp.G, qp.h
-        thr_in = 1e-10 * max(1.0, float(np.max(np.abs(lam_in), initial=0.0)))
-        act = np.flatnonzero(lam_in > thr_in)
+    n = q.shape[0]
+    # Fewest numpy calls: this runs at every MPC step, where each call costs about a microsecond.
+    thr_box = 1e-10 * max(1.0, float(np.abs(lam_box).max())) if n else 1e-10
+    upper = (lam_box > thr_box) & (ub < np.inf)
+    lower = (lam_box < -thr_box) & (lb > -np.inf)
+    v = np.where(upper, ub, np.where(lower, lb, 0.0))  # the fixed values (0 on the free set)
+    G, h = qp.G, qp.h
+    if G is not None and G.shape[0]:
+        act = np.flatnonzero(lam_in > 1e-10 * max(1.0, float(lam_in.max())))
     else:
         G, h = np.zeros((0, n)), np.zeros(0)
-        act = np.zeros(0, dtype=int)
-    nf, na = int(free.sum()), act.size
+        act = np.zeros(0, dtype=np.intp)
     GA = G[act]
-    z = v.copy()
+    na = act.size
+    free = np.flatnonzero(~(upper | lower))
+    nf = free.size
+    z = v
     lam = np.zeros(na)
     if nf:
-        Pf, GAf = P[free], GA[:, free]
         K = np.zeros((nf + na, nf + na))
-        K[:nf, :nf] = Pf[:, free]
+        K[:nf, :nf] = P[free][:, free]
+        GAf = GA[:, free]
         K[nf:, :nf] = GAf
         K[:nf, nf:] = GAf.T
-        rhs = np.concatenate([-q[free] - Pf @ v, h[act] - GA @ v])  # v = 0 on the free set
+        rhs = np.empty(nf + na)
+        rhs[:nf] = -(q + P @ v)[free]
+        rhs[nf:] = h[act] - GA @ v
         sol = _kkt_solve(K, rhs, tol)
         if sol is None:
             return None
+        z = v.copy()
         z[free] = sol[:nf]
         lam = sol[nf:]
-    elif na and np.any(np.abs(GA @ z - h[act]) > tol * (1.0 + np.abs(h[act]))):
+    elif na and (np.abs(GA @ z - h[act]) > tol * (1.0 + np.abs(h[act]))).any():
         return None
-    grad = P @ z + q + GA.T @ lam
-    mu_up, mu_lo = -grad[upper], grad[lower]  # both must be >= 0
-    scale_d = 1.0 + max(
-        float(np.max(np.abs(lam), initial=0.0)),
-        float(np.max(np.abs(grad[fixed]), initial=0.0)),
-        float(np.max(np.abs(q), initial=0.0)),
-    )
+    grad = P @ z + q
+    if na:
+        grad += GA.T @ lam
+    mu = np.where(upper, -grad, np.where(lower, grad, 0.0))  # bound multipliers, must be >= 0
+    lam_max = float(np.abs(lam).max()) if na else 0.0
+    scale_d = 1.0 + max(lam_max, float(np.abs(mu).max()), float(np.abs(q).max()))
     dtol = 1e-3 * tol * scale_d
-    if np.any(lam < -dtol) or np.any(mu_up < -dtol) or np.any(mu_lo < -dtol):
+    if (na and float(lam.min()) < -dtol) or float(mu.min()) < -dtol:
         # Degenerate active sets (a row and a bound pinning the same move) have many multiplier
         # splits; look for a non-negative one: min ‖Nᵀ y + P z + q‖, y >= 0 (NNLS).
         N = np.vstack([GA, np.eye(n)[upper], -np.eye(n)[lower]])
         _, rnorm = scipy.optimize.nnls(N.T, -(P @ z + q))
         if rnorm > 1e-3 * tol * scale_d * np.sqrt(n):
             return None
-    ptol = tol * (1.0 + np.abs(h))
-    if G.shape[0] and np.any(G @ z - h > ptol):
+    if G.shape[0] and float(((G @ z - h) / (1.0 + np.abs(h))).max()) > tol:
         return None
-    btol = tol * (1.0 + np.abs(np.where(np.isfinite(ub), ub, 0.0)))
-    if np.any(z - ub > btol) or np.any(lb - z > btol):
+    b_unit = 1.0 + np.abs(np.where(ub < np.inf, ub, 0.0))
+    if float(((z - ub) / b_unit).max()) > tol or float(((lb - z) / b_unit).max()) > tol:
         return None
     return z
 
 
 def _kkt_solve(K: np.ndarray, rhs: np.ndarray, tol: float) -> np.ndarray | None:
     """Solve the KKT system; least squares when it is singular (dependent active rows)."""
-    bound = tol * (1.0 + float(np.max(np.abs(rhs), initial=0.0)))
-    try:
-        sol = np.linalg.solve(K, rhs)
-        if np.all(np.isfinite(sol)) and np.max(np.abs(K @ sol - rhs), initial=0.0) <= bound:
-            return sol
-    except np.linalg.LinAlgError:
-        pass
+    bound = tol * (1.0 + float(np.abs(rhs).max()))
+    _, _, sol, info = dgesv(K, rhs)  # LAPACK directly: a third of np.linalg.solve's overhead
+    if info == 0 and np.isfinite(sol).all() and float(np.abs(K @ sol - rhs).max()) <= bound:
+        return sol
     sol = np.linalg.lstsq(K, rhs, rcond=None)[0]
-    if not np.all(np.isfinite(sol)) or np.max(np.abs(K @ sol - rhs), initial=0.0) > bound:
+    if not np.isfinite(sol).all() or float(np.abs(K @ sol - rhs).max()) > bound:
         return None  # inconsistent: the guessed active rows cannot all hold
     return sol

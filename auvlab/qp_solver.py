@@ -207,7 +207,7 @@ class QPSolver:
         self.eps_infeasible = check_positive(eps_infeasible, "eps_infeasible")
         self.polish = bool(polish)
         self.solver_options = dict(solver_options)
-        self._workspaces: dict[tuple[int, int, int], object] = {}
+        self._workspaces: dict[tuple[int, int, int], tuple[object, np.ndarray | None]] = {}
         if solver == "proxsuite":
             import proxsuite
 
@@ -255,27 +255,27 @@ class QPSolver:
         used = self.solver
         if self.solver == "proxsuite":
             z, status, iters, polished = self._solve_proxsuite(qp)
-            z, status = self._checked(qp, z, status)
+            z, status, viol = self._checked(qp, z, status)
             if status != "solved" and self.fallback:
                 for name in self.fallback:
                     zf, sf, _ = self._solve_qpsolvers(qp, name)
-                    zf, sf = self._checked(qp, zf, sf)
+                    zf, sf, vf = self._checked(qp, zf, sf)
                     if sf == "solved":
-                        primary, used, z, status = status, name, zf, sf
+                        primary, used, z, status, viol = status, name, zf, sf, vf
                         break
                 # else: no backend has a solution (an infeasible QP): ProxQP's status stands
         else:
             z, status, iters = self._solve_qpsolvers(qp, self.solver)
-            z, status = self._checked(qp, z, status)
+            z, status, viol = self._checked(qp, z, status)
+        finite = viol < np.inf
         t = time.perf_counter() - t0
-        finite = bool(np.all(np.isfinite(z)))
         return QPResult(
             z=z,
             status=status,
             success=status == "solved",
             iterations=iters,
             objective=qp.objective(z) if finite else float("inf"),
-            max_violation=qp.max_violation(z) if finite else float("inf"),
+            max_violation=viol,
             solve_time=t,
             du=qp.delta_u(z),
             slack=qp.slack(z) if finite else 0.0,
@@ -286,23 +286,28 @@ class QPSolver:
 
     def _checked(
         self, qp: CondensedQP, z: np.ndarray | None, status: str
-    ) -> tuple[np.ndarray, str]:
-        """NaN-fill a missing answer; a "solved" one that violates the constraints is inaccurate."""
-        if z is None or z.shape != (qp.n,) or not np.all(np.isfinite(z)):
-            return np.full(qp.n, np.nan), ("error" if status == "solved" else status)
-        if status == "solved" and qp.max_violation(z) > self.feasibility_tol:
+    ) -> tuple[np.ndarray, str, float]:
+        """NaN-fill a missing answer; a "solved" one that violates the constraints is inaccurate.
+
+        Returns the answer, its status and its :meth:`CondensedQP.max_violation` (inf without
+        an answer).
+        """
+        if z is None or z.shape != (qp.n,) or not np.isfinite(z).all():
+            return np.full(qp.n, np.nan), ("error" if status == "solved" else status), np.inf
+        viol = qp.max_violation(z)
+        if status == "solved" and viol > self.feasibility_tol:
             status = "inaccurate"
-        return z, status
+        return z, status, viol
 
     def _solve_proxsuite(self, qp: CondensedQP) -> tuple[np.ndarray | None, str, int, bool]:
         pq = self._proxqp
         n_eq = 0 if qp.A is None else int(qp.A.shape[0])
         n_in = 0 if qp.G is None else int(qp.G.shape[0])
         key = (qp.n, n_eq, n_in)
-        lo = None if qp.G is None else np.full(n_in, -np.inf)
-        ws = self._workspaces.get(key)
+        ws, lo = self._workspaces.get(key, (None, None))
         try:
             if ws is None:
+                lo = None if qp.G is None else np.full(n_in, -np.inf)  # one-sided rows
                 ws = pq.dense.QP(qp.n, n_eq, n_in, True)
                 st = ws.settings
                 st.eps_abs = self.eps_abs
@@ -325,7 +330,7 @@ class QPSolver:
                     qp.P, qp.q, qp.A, qp.b, qp.G, lo, qp.h, qp.lb, qp.ub,
                     compute_preconditioner=False,
                 )  # fmt: skip
-                self._workspaces[key] = ws
+                self._workspaces[key] = (ws, lo)
             else:
                 ws.update(
                     qp.P, qp.q, qp.A, qp.b, qp.G, lo, qp.h, qp.lb, qp.ub,
