@@ -8,6 +8,7 @@ inside the library.
 from __future__ import annotations
 
 import numbers
+import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -104,6 +105,22 @@ def _fmt_shape(shape: tuple[int | None, int | None] | None) -> str:
     if shape is None:
         return "(?, ?)"
     return "(" + ", ".join("?" if s is None else str(s) for s in shape) + ")"
+
+
+def is_control_instance(obj: object, class_name: str) -> bool:
+    """Whether ``obj`` is a ``control.<class_name>``, without importing python-control.
+
+    An object cannot be an instance of a python-control class unless python-control has been
+    imported, so the check only looks at an already imported ``control`` module (importing it
+    costs about a second, which ``auvlab paper`` does not need to pay).
+
+    Examples
+    --------
+    >>> is_control_instance(1.0, "StateSpace")
+    False
+    """
+    ct = sys.modules.get("control")
+    return ct is not None and isinstance(obj, getattr(ct, class_name))
 
 
 def check_int(value: object, name: str, *, minimum: int | None = None) -> int:

@@ -30,13 +30,16 @@ from __future__ import annotations
 
 import numbers
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 import scipy.linalg
 
-from ._validation import as_matrix, as_vector, check_positive
+from ._validation import as_matrix, as_vector, check_positive, is_control_instance
 from .exceptions import ConfigurationError, DimensionError
+
+if TYPE_CHECKING:
+    import control as ct
 
 __all__ = ["DiscreteAffineModel", "discretize", "euler_discretize"]
 
@@ -105,14 +108,16 @@ class DiscreteAffineModel:
             kw["inputs"] = list(self.input_names)
         if self.output_names and len(self.output_names) == C.shape[0]:
             kw["outputs"] = list(self.output_names)
+        import control as ct
+
         return ct.ss(self.F, self.G, C, D, self.dt, **kw)
 
 
 def _unpack(A: object, B: object, drift: object) -> dict[str, object]:
     """Turn the accepted argument forms into matrices plus the metadata to carry over."""
     meta: dict[str, object] = {}
-    if isinstance(A, ct.StateSpace):
-        if not ct.isctime(A):
+    if is_control_instance(A, "StateSpace"):
+        if not A.isctime():
             raise ConfigurationError(
                 f"A: expected a continuous-time control.StateSpace (dt = 0), got dt = {A.dt}"
             )
@@ -155,7 +160,7 @@ def _unpack(A: object, B: object, drift: object) -> dict[str, object]:
 def _validated(
     A: object, B: object, dt: object, drift: object
 ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, dict[str, object]]:
-    is_model = isinstance(A, ct.StateSpace) or hasattr(A, "drift")
+    is_model = is_control_instance(A, "StateSpace") or hasattr(A, "drift")
     if is_model and dt is None and isinstance(B, numbers.Real) and not isinstance(B, bool):
         B, dt = None, B  # discretize(model, 0.25): the sample time given positionally
     meta = _unpack(A, B, drift)

@@ -29,15 +29,18 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 
-from ._validation import as_vector, check_choice
+from ._validation import as_vector, check_choice, is_control_instance
 from .conventions import INPUTS, STATES, StateIdx
 from .dynamics import _state_derivative_one, check_vehicle, state_derivative_batch
 from .exceptions import ConfigurationError, DimensionError, NonFiniteError
 from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
+
+if TYPE_CHECKING:
+    import control as ct
 
 __all__ = ["AffineModel", "linearize"]
 
@@ -95,6 +98,8 @@ class AffineModel:
         >>> sys.input_labels, sys.output_labels, sys.nstates
         (['n'], ['u'], 12)
         """
+        import control as ct
+
         kw: dict[str, object] = {} if name is None else {"name": name}
         return ct.ss(
             self.A,
@@ -226,9 +231,9 @@ def linearize(
     True
     """
     method = check_choice(method, "method", tuple(_REL_STEP))
-    if isinstance(vehicle_or_sys, ct.NonlinearIOSystem):
+    if is_control_instance(vehicle_or_sys, "NonlinearIOSystem"):
         sys = vehicle_or_sys
-        if not ct.isctime(sys):
+        if not sys.isctime():
             raise ConfigurationError(
                 f"vehicle_or_sys: expected a continuous-time system, got dt = {sys.dt}"
             )

@@ -19,15 +19,18 @@ Examples
 
 from __future__ import annotations
 
-import control as ct
+from typing import TYPE_CHECKING
+
 import numpy as np
-from scipy.optimize import least_squares
 
 from ._validation import as_vector, check_positive
 from .conventions import INPUTS, STATES, InputIdx, StateIdx
 from .dynamics import check_vehicle, state_derivative
 from .exceptions import SolverError
 from .vehicles.npsauv import NPSAUV
+
+if TYPE_CHECKING:
+    import control as ct
 
 __all__ = ["TRIM_TOLERANCE", "auv_nlsys", "trim"]
 
@@ -68,6 +71,8 @@ def auv_nlsys(vehicle: NPSAUV | None = None, name: str = "auv") -> ct.NonlinearI
     def updfcn(t: float, x: np.ndarray, u: np.ndarray, params: dict | None) -> np.ndarray:
         veh = (params or {}).get("vehicle", vehicle)
         return state_derivative(x, u, veh)
+
+    import control as ct  # here, not at import time: python-control takes ~1 s to import
 
     return ct.nlsys(
         updfcn,
@@ -140,6 +145,8 @@ def trim(
 
     z0 = np.array([n_guess, 0.0, 0.0, 0.0])
     if np.max(np.abs(residual(z0))) > TRIM_TOLERANCE:
+        from scipy.optimize import least_squares  # only off the closed-form trim
+
         scale = [n_guess, 0.1, 0.1, 0.1 * speed]
         sol = least_squares(residual, z0, x_scale=scale, xtol=1e-15, ftol=1e-15, gtol=1e-15)
         z0 = sol.x

@@ -8,7 +8,6 @@ primal and dual sign checks certify it (or reject the guess).
 from __future__ import annotations
 
 import numpy as np
-import scipy.optimize
 from scipy.linalg.lapack import dgesv
 
 from .qp import CondensedQP
@@ -116,8 +115,10 @@ def polish(
     if (na and float(lam.min()) < -dtol) or float(mu.min()) < -dtol:
         # Degenerate active sets (a row and a bound pinning the same move) have many multiplier
         # splits; look for a non-negative one: min ‖Nᵀ y + P z + q‖, y >= 0 (NNLS).
+        from scipy.optimize import nnls  # rare: not imported with auvlab
+
         N = np.vstack([GA, np.eye(n)[upper], -np.eye(n)[lower]])
-        _, rnorm = scipy.optimize.nnls(N.T, -(P @ z + q))
+        _, rnorm = nnls(N.T, -(P @ z + q))
         if rnorm > 1e-3 * tol * scale_d * np.sqrt(n):
             return None
     if G.shape[0] and float(((G @ z - h) / (1.0 + np.abs(h))).max()) > tol:

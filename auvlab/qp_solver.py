@@ -29,6 +29,7 @@ Examples
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -63,7 +64,10 @@ _QPSOLVERS_DEFAULTS: dict[str, dict[str, float | int | bool]] = {
 }
 
 _EXACT_BACKENDS = ("daqp", "quadprog")
-"""qpsolvers backends that are active-set methods (exact up to round-off): valid fallbacks."""
+"""Active-set solvers (exact up to round-off), driven through their own APIs: valid fallbacks."""
+
+_NO_BOUND = 1e30
+"""DAQP's "no bound" (its own convention for an infinite side)."""
 
 
 @dataclass(frozen=True)
@@ -212,23 +216,23 @@ class QPSolver:
             import proxsuite
 
             self._proxqp = proxsuite.proxqp
-        if solver != "proxsuite" or fallback is not None:
+        if solver != "proxsuite":
             import qpsolvers
 
             self._qpsolvers = qpsolvers
-            if solver != "proxsuite" and solver not in qpsolvers.available_solvers:
+            if solver not in qpsolvers.available_solvers:
                 raise ConfigurationError(
                     f"solver: expected 'proxsuite' or one of {qpsolvers.available_solvers}, "
                     f"got {solver!r}"
                 )
         chain = () if fallback is None else (fallback,) if isinstance(fallback, str) else fallback
         chain = tuple(chain)
+        installed = [name for name in _EXACT_BACKENDS if importlib.util.find_spec(name)]
         for name in chain:
-            if name not in _EXACT_BACKENDS or name not in qpsolvers.available_solvers:
-                avail = [s for s in _EXACT_BACKENDS if s in qpsolvers.available_solvers]
+            if name not in installed:
                 raise ConfigurationError(
                     f"fallback: expected None or installed exact active-set backends from "
-                    f"{avail}, got {fallback!r}"
+                    f"{installed}, got {fallback!r}"
                 )
         self.fallback: tuple[str, ...] = chain
 
@@ -258,7 +262,7 @@ class QPSolver:
             z, status, viol = self._checked(qp, z, status)
             if status != "solved" and self.fallback:
                 for name in self.fallback:
-                    zf, sf, _ = self._solve_qpsolvers(qp, name)
+                    zf, sf = _solve_exact(qp, name)
                     zf, sf, vf = self._checked(qp, zf, sf)
                     if sf == "solved":
                         primary, used, z, status, viol = status, name, zf, sf, vf
@@ -380,3 +384,47 @@ class QPSolver:
         if not sol.found or sol.x is None:
             return None, "failed", None
         return np.asarray(sol.x, dtype=float), "solved", None
+
+
+def _solve_exact(qp: CondensedQP, name: str) -> tuple[np.ndarray | None, str]:
+    """Solve ``qp`` with an exact active-set solver through its own API: (z or None, status).
+
+    DAQP (``daqp.solve``, its first n constraint rows are the variable bounds) at the same
+    tolerances as through qpsolvers (primal 1e-10, dual 1e-12); quadprog (``solve_qp``: minimize
+    ½xᵀGx − aᵀx subject to Cᵀx ≥ b, equality columns first) with the bounds written as rows.
+    Calling them directly instead of through :mod:`qpsolvers` halves the call overhead and keeps
+    qpsolvers (and every backend it imports) out of the controllers' path.
+    """
+    n = qp.n
+    G = np.zeros((0, n)) if qp.G is None else qp.G
+    h = np.zeros(0) if qp.h is None else qp.h
+    A = np.zeros((0, n)) if qp.A is None else qp.A
+    b = np.zeros(0) if qp.b is None else qp.b
+    try:
+        if name == "daqp":
+            from ctypes import c_int
+
+            import daqp
+
+            m, meq = G.shape[0], A.shape[0]
+            upper = np.concatenate([np.minimum(qp.ub, _NO_BOUND), h, b])
+            lower = np.concatenate([np.maximum(qp.lb, -_NO_BOUND), np.full(m, -_NO_BOUND), b])
+            sense = np.zeros(n + m + meq, dtype=c_int)
+            sense[n + m :] = 5  # equality rows: active and immutable
+            x, _, flag, _ = daqp.solve(
+                qp.P, qp.q, np.vstack([G, A]), upper, lower, sense,
+                primal_tol=1e-10, dual_tol=1e-12,
+            )  # fmt: skip
+            return (np.asarray(x, dtype=float), "solved") if flag > 0 else (None, "failed")
+        import quadprog
+
+        lo, hi = np.isfinite(qp.lb), np.isfinite(qp.ub)
+        eye = np.eye(n)
+        C = np.vstack([A, -G, eye[lo], -eye[hi]]).T
+        rhs = np.concatenate([b, -h, qp.lb[lo], -qp.ub[hi]])
+        x = quadprog.solve_qp(0.5 * (qp.P + qp.P.T), -qp.q, C, rhs, A.shape[0])[0]
+        return np.asarray(x, dtype=float), "solved"
+    except ValueError:  # quadprog: "constraints are inconsistent" / "matrix G is not PD"
+        return None, "failed"
+    except Exception:  # any other backend failure is reported as a status, not raised
+        return None, "error"

@@ -352,6 +352,41 @@ def test_fallback_answers_when_proxqp_stops():
         QPSolver(fallback="osqp")
 
 
+@pytest.mark.parametrize("backend", ["daqp", "quadprog"])
+@pytest.mark.parametrize("soft", [False, True])
+def test_native_fallbacks_agree_with_qpsolvers(backend, soft):
+    """The fallbacks call DAQP and quadprog through their own APIs; qpsolvers is the referee."""
+    import dataclasses
+
+    data, kw = mpc_problem(7, Np=12, Nc=6, soft=soft)
+    qp = build(data, kw, penalty=1e5)
+    res = QPSolver(max_iter=1, fallback=backend).solve(qp)
+    assert (res.success, res.solver, res.primary_status) == (True, backend, "max_iter")
+    other = "quadprog" if backend == "daqp" else "daqp"
+    np.testing.assert_allclose(res.z, QPSolver(other).solve(qp).z, atol=1e-8)
+    # With an equality row: the first move of the first input fixed at zero (ΔU = 0 is feasible).
+    row = np.zeros((1, qp.n))
+    row[0, 0] = 1.0
+    qp_eq = dataclasses.replace(qp, A=row, b=np.zeros(1))
+    res_eq = QPSolver(max_iter=1, fallback=backend).solve(qp_eq)
+    assert res_eq.success and res_eq.solver == backend
+    assert abs(res_eq.z[0]) <= 1e-10 and abs(res.z[0]) > 1e-3  # the row changed the answer
+    np.testing.assert_allclose(res_eq.z, QPSolver(other).solve(qp_eq).z, atol=1e-8)
+
+
+def test_infeasible_qp_reports_every_fallback_failing():
+    data, kw = mpc_problem(2)
+    qp = build(data, kw)
+    row = np.zeros((2, qp.n))
+    row[:, 0] = 1.0
+    import dataclasses
+
+    bad = dataclasses.replace(qp, A=row, b=np.array([0.0, 0.5 * qp.ub[0]]))  # z0 = 0 and z0 > 0
+    res = QPSolver(max_iter=5, fallback=("daqp", "quadprog")).solve(bad)
+    assert not res.success and res.solver == "proxsuite"
+    assert np.isnan(res.z).all() or res.status != "solved"
+
+
 class RecordingSolver(QPSolver):
     """The controllers' default solver, keeping every QP it is given and its answer."""
 
