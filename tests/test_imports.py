@@ -1,0 +1,44 @@
+"""What ``import auvlab`` pulls in: the heavy optional stacks stay out until they are used."""
+
+import subprocess
+import sys
+
+
+def modules_after(code: str) -> set[str]:
+    out = subprocess.run(
+        [sys.executable, "-c", code + "\nimport sys\nprint(' '.join(sorted(sys.modules)))"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    return set(out.split())
+
+
+def test_import_auvlab_does_not_import_python_control_or_qpsolvers():
+    mods = modules_after("import auvlab, auvlab.cli, auvlab.paper")
+    for heavy in ("control", "scipy.signal", "scipy.optimize", "qpsolvers"):
+        assert heavy not in mods, f"import auvlab imported {heavy}"
+
+
+def test_a_paper_controller_step_needs_neither():
+    code = (
+        "import auvlab as auv\n"
+        "sc = auv.paper.PaperScenario()\n"
+        "x0, u0 = sc.initial_condition()\n"
+        "u, info = sc.controller(10).step(x0, u0)\n"
+        "assert info.success\n"
+    )
+    mods = modules_after(code)
+    assert "proxsuite" in mods  # the controller did solve a QP
+    assert "control" not in mods and "qpsolvers" not in mods
+
+
+def test_python_control_objects_are_still_recognised():
+    code = (
+        "import numpy as np, control as ct, auvlab as auv\n"
+        "x0, u0 = auv.trim()\n"
+        "lin = auv.linearize(auv.auv_nlsys(), x0, u0)\n"
+        "d = auv.discretize(ct.ss(lin.A, lin.B, np.eye(12), 0), dt=0.25)\n"
+        "assert d.F.shape == (12, 12)\n"
+    )
+    assert "control" in modules_after(code)
