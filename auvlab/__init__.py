@@ -27,6 +27,7 @@ from .conventions import (
     to_paper_order,
 )
 from .discretize import DiscreteAffineModel, discretize, euler_discretize
+from .disturbances import CurrentPlant, current_plant, state_derivative_in_current
 from .dynamics import state_derivative, state_derivative_batch
 from .exceptions import (
     AuvlabError,
@@ -88,6 +89,7 @@ __all__ = [
     "CondensedQP",
     "CondensedQPBuilder",
     "ConfigurationError",
+    "CurrentPlant",
     "DimensionError",
     "DiscreteAffineModel",
     "InfeasibleError",
@@ -110,6 +112,7 @@ __all__ = [
     "auv_nlsys",
     "build_condensed_qp",
     "crossflow_forces",
+    "current_plant",
     "discretize",
     "euler_discretize",
     "euler_rate_matrix",
@@ -144,6 +147,7 @@ __all__ = [
     "state_constraints",
     "state_derivative",
     "state_derivative_batch",
+    "state_derivative_in_current",
     "state_index",
     "state_prediction",
     "state_vector",

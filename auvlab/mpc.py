@@ -18,6 +18,7 @@ the arguments by name are resolved by :mod:`auvlab.mpc_arguments`.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -383,6 +384,48 @@ class MPCController(RecedingHorizon):
             penalty=b.penalty,
             solver=self.solver.solver,
         )
+
+    def set_reference(self, x_ref: object) -> None:
+        """Replace the reference X_M (12,) without rebuilding the controller.
+
+        Parameters
+        ----------
+        x_ref : (12,) array_like
+            The new reference (SI, rad), e.g. ``auv.state_vector(u=1.2, z=10.0)``.
+
+        Raises
+        ------
+        DimensionError
+            ``x_ref`` is not a (12,) vector.
+        NonFiniteError
+            ``x_ref`` contains NaN or inf (the message names the state).
+
+        Notes
+        -----
+        The next :meth:`step` gives the move of a controller built with this ``x_ref`` (up to
+        the solver tolerance); :attr:`config` is updated. The weights, limits, the QP workspace
+        and the warm start are kept, so an outer loop (a reference that changes every few
+        samples, integral action on the speed) costs no rebuild.
+
+        Examples
+        --------
+        >>> import numpy as np, auvlab as auv
+        >>> x0, u0 = auv.trim(speed=1.0, depth=10.0)
+        >>> mpc = auv.MPCController(Np=5, Q={"u": 400.0, "theta": 400.0, "q": 400.0},
+        ...                         R={"n": 0.01, "delta_s": 300.0}, x_ref=x0,
+        ...                         rate_bounds_per_s={"n": 40.0, "delta_s": np.deg2rad(4.0)})
+        >>> faster = x0.copy()
+        >>> faster[auv.StateIdx.U] = 1.2
+        >>> mpc.set_reference(faster)
+        >>> u, info = mpc.step(x0, u0)
+        >>> float(mpc.config.x_ref[auv.StateIdx.U]), bool(u[4] > u0[4])  # speeds the propeller up
+        (1.2, True)
+        """
+        super().set_reference(x_ref)
+        self.config = dataclasses.replace(self.config, x_ref=self.x_ref)
+
+    def _reference_labels(self) -> Sequence[str]:
+        return STATES
 
     def step(self, x: object, u_prev: object) -> tuple[np.ndarray, StepInfo]:
         """One MPC sample: the input to apply on [t_k, t_k + dt).

@@ -288,6 +288,46 @@ class RecedingHorizon:
         self._ref_stacked = self.builder.stacked_reference(self.x_ref)  # once, not per step
         self._plan: np.ndarray | None = None  # remaining moves (m, nu) after the applied one
 
+    def set_reference(self, x_ref: object) -> None:
+        """Replace the reference X_M without rebuilding the controller.
+
+        Parameters
+        ----------
+        x_ref : (nx,) array_like
+            The new state reference (same units as the state).
+
+        Raises
+        ------
+        DimensionError
+            ``x_ref`` is not an (nx,) vector.
+        NonFiniteError
+            ``x_ref`` contains NaN or inf.
+
+        Notes
+        -----
+        Only the stacked reference of the cost changes (the weights, limits and the QP workspace
+        stay): the next :meth:`step` gives the move a controller built with ``x_ref`` would give
+        in the same state, up to the solver tolerance. The previous plan stays as the warm start
+        and as the fallback of the next step (it satisfies the same limits).
+
+        Examples
+        --------
+        >>> from auvlab.mpc import LinearMPC
+        >>> mpc = LinearMPC([[0.9]], [[0.1]], Np=10, Q=[1.0], R=[0.01], x_ref=[1.0],
+        ...                 du_min=[-0.5], du_max=[0.5])
+        >>> mpc.set_reference([-1.0])
+        >>> u, info = mpc.step([0.0], [0.0])
+        >>> float(mpc.x_ref[0]), float(u[0])
+        (-1.0, -0.5)
+        """
+        ref = as_vector(x_ref, "x_ref", self.nx, labels=self._reference_labels())
+        self._ref_stacked = self.builder.stacked_reference(ref)
+        self.x_ref = ref
+
+    def _reference_labels(self) -> Sequence[str] | None:
+        """Names of the states, for the messages of :meth:`set_reference` (None: indices)."""
+        return None
+
     def reset(self) -> None:
         """Forget the previous plan and the solver's warm start."""
         self._plan = None

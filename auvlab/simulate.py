@@ -7,12 +7,18 @@ used: at Δt = 0.25 s it would add an error the controller would have to fight.
 
 The controller is any object with a ``dt`` attribute and a ``step(x, u_prev) -> (u, info)`` method,
 such as :class:`auvlab.mpc.MPCController`.
+
+The plant is the controller's (or the given) vehicle in still water unless a keyword changes it:
+``current=`` puts the vehicle in an ocean current (relative-velocity model of
+:mod:`auvlab.disturbances`), ``plant=`` replaces the state derivative by any function
+``plant(t, x, u) -> (12,)`` (a different vehicle, a disturbance, an actuator model). Without
+either, the integration takes the single-point fast path of :mod:`auvlab.dynamics`.
 """
 
 from __future__ import annotations
 
 import csv
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -22,13 +28,15 @@ from threadpoolctl import threadpool_limits
 
 from ._validation import as_matrix, as_vector, check_int, check_positive
 from .conventions import INPUTS, N_INPUTS, N_STATES, STATES
+from .disturbances import current_plant
 from .dynamics import _state_derivative_one
-from .exceptions import ConfigurationError, NonFiniteError
+from .exceptions import ConfigurationError, DimensionError, NonFiniteError
 from .vehicles.npsauv import NPSAUV
 
 __all__ = [
     "ClosedLoopResult",
     "Controller",
+    "Plant",
     "rk4_step",
     "simulate_closed_loop",
     "simulate_open_loop",
@@ -44,6 +52,10 @@ class Controller(Protocol):
     def step(self, x: np.ndarray, u_prev: np.ndarray) -> tuple[np.ndarray, Any]:
         """Return the input to apply on [t, t + dt) and an info record."""
         ...
+
+
+Plant = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+"""A plant model: ``plant(t, x, u) -> ẋ`` with t [s], x (12,), u (5,) and ẋ (12,)."""
 
 
 def _f(x: np.ndarray, u: np.ndarray, vehicle: NPSAUV) -> np.ndarray:
@@ -102,6 +114,63 @@ def rk4_step(
     return x
 
 
+def _rk4_plant(
+    plant: Plant, t: float, x: np.ndarray, u: np.ndarray, dt: float, substeps: int
+) -> np.ndarray:
+    """:func:`rk4_step` for a plant ``(t, x, u) -> ẋ`` starting at time ``t`` [s]."""
+    h = dt / substeps
+    for j in range(substeps):
+        tj = t + j * h
+        k1 = plant(tj, x, u)
+        k2 = plant(tj + 0.5 * h, x + 0.5 * h * k1, u)
+        k3 = plant(tj + 0.5 * h, x + 0.5 * h * k2, u)
+        k4 = plant(tj + h, x + h * k3, u)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x
+
+
+def _checked_plant(plant: object) -> Plant:
+    """Wrap a user's plant: copies of x and u in, a (12,) float array out (else DimensionError)."""
+    if not callable(plant):
+        raise ConfigurationError(
+            "plant: expected a callable plant(t, x, u) -> (12,) state derivative (such as "
+            f"auvlab.current_plant(...)), got {type(plant).__name__}"
+        )
+
+    def checked(t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        out = plant(t, x.copy(), u.copy())
+        try:
+            arr = np.asarray(out, dtype=float)
+        except (TypeError, ValueError):
+            raise DimensionError(
+                f"plant: expected plant(t, x, u) to return a numeric (12,) array, got "
+                f"{type(out).__name__} at t = {t:g} s"
+            ) from None
+        if arr.shape != (N_STATES,):
+            raise DimensionError(
+                f"plant: expected plant(t, x, u) to return shape ({N_STATES},), got {arr.shape} "
+                f"at t = {t:g} s"
+            )
+        return arr
+
+    return checked
+
+
+def _resolve_plant(plant: object, current: object, vehicle: NPSAUV) -> tuple[Plant | None, str]:
+    """The plant to integrate (None: the nominal fast path) and its description for ``meta``."""
+    if plant is not None and current is not None:
+        raise ConfigurationError(
+            "plant, current: expected at most one of them (build a plant in a current with "
+            "auvlab.current_plant(current, vehicle)), got both"
+        )
+    if current is not None:
+        p = current_plant(current, vehicle)
+        return p, repr(p)
+    if plant is not None:
+        return _checked_plant(plant), repr(plant)
+    return None, "nominal"
+
+
 @dataclass(frozen=True)
 class ClosedLoopResult:
     """A simulated trajectory.
@@ -122,6 +191,8 @@ class ClosedLoopResult:
         The controller's reference, if it has one.
     label : str
         A name for legends (e.g. ``"Np = 10"``).
+    meta : dict
+        ``{"plant": ...}``: ``"nominal"``, or the ``repr`` of the plant or current simulated.
     """
 
     t: np.ndarray
@@ -194,6 +265,8 @@ def simulate_open_loop(
     dt: float,
     *,
     substeps: int = 5,
+    current: object | None = None,
+    plant: Plant | None = None,
 ) -> ClosedLoopResult:
     """Integrate the nonlinear model under a given input sequence held over each sample.
 
@@ -208,10 +281,24 @@ def simulate_open_loop(
         Sample period [s].
     substeps : int
         RK4 steps per sample.
+    current : (3,) array_like or callable, optional
+        Simulate ``vehicle`` in an ocean current: the water's velocity over ground in NED
+        [north, east, down] [m/s], constant or a function ``t -> (3,)`` (see
+        :func:`auvlab.current_plant`). The state keeps the velocity over ground.
+    plant : callable, optional
+        ``plant(t, x, u) -> (12,)`` replacing the vehicle's state derivative (``vehicle`` is then
+        not used). At most one of ``current`` and ``plant``.
 
     Returns
     -------
     ClosedLoopResult
+
+    Raises
+    ------
+    ConfigurationError
+        ``plant`` not callable, or both ``plant`` and ``current`` given.
+    DimensionError, NonFiniteError
+        A wrong shape or a NaN in ``x0``, ``u``, ``current``; a plant returning a wrong shape.
 
     Examples
     --------
@@ -220,17 +307,28 @@ def simulate_open_loop(
     >>> res = simulate_open_loop(auv.NPSAUV(), x0, np.tile(u0[:, None], (1, 8)), 0.25)
     >>> res.x.shape, round(float(res.state("u")[-1]), 6)
     ((12, 9), 1.0)
+
+    In a 0.2 m/s current from the east the vehicle is set towards the west:
+
+    >>> drift = simulate_open_loop(auv.NPSAUV(), x0, np.tile(u0[:, None], (1, 8)), 0.25,
+    ...                            current=[0.0, -0.2, 0.0])
+    >>> bool(drift.state("y")[-1] < -0.01)
+    True
     """
     x0 = as_vector(x0, "x0", N_STATES, labels=STATES)
     u = as_matrix(u, "u", (N_INPUTS, None))
     dt = check_positive(dt, "dt")
     substeps = check_int(substeps, "substeps", minimum=1)
+    f, description = _resolve_plant(plant, current, vehicle)
     n = u.shape[1]
     x = np.empty((N_STATES, n + 1))
     x[:, 0] = x0
     for k in range(n):
-        x[:, k + 1] = rk4_step(x[:, k], u[:, k], dt, vehicle, substeps)
-    return ClosedLoopResult(t=dt * np.arange(n + 1), x=x, u=u, dt=dt)
+        if f is None:
+            x[:, k + 1] = rk4_step(x[:, k], u[:, k], dt, vehicle, substeps)
+        else:
+            x[:, k + 1] = _rk4_plant(f, k * dt, x[:, k], u[:, k], dt, substeps)
+    return ClosedLoopResult(t=dt * np.arange(n + 1), x=x, u=u, dt=dt, meta={"plant": description})
 
 
 def simulate_closed_loop(
@@ -243,12 +341,16 @@ def simulate_closed_loop(
     progress: bool = False,
     label: str = "",
     stop_on_nonfinite: bool = True,
+    current: object | None = None,
+    plant: Plant | None = None,
 ) -> ClosedLoopResult:
     """Run ``controller`` against the nonlinear plant from ``(x0, u0)`` for ``t_final`` seconds.
 
     At each sample k the controller sees the measured state x_k and the input applied on the
     previous interval, u_{k−1} (``u0`` for k = 0), returns u_k, and the plant is integrated over
-    [t_k, t_k + dt) with u_k held (RK4, ``substeps`` steps).
+    [t_k, t_k + dt) with u_k held (RK4, ``substeps`` steps). The plant is ``controller.vehicle``
+    in still water, unless ``current`` or ``plant`` says otherwise: the controller's model then
+    differs from the plant it controls.
 
     Parameters
     ----------
@@ -269,10 +371,49 @@ def simulate_closed_loop(
     stop_on_nonfinite : bool
         Raise :class:`~auvlab.exceptions.NonFiniteError` as soon as the state becomes non-finite
         (default), instead of filling the rest of the arrays with NaN.
+    current : (3,) array_like or callable, optional
+        Put the plant, ``controller.vehicle``, in an ocean current: the water's velocity over
+        ground in NED [north, east, down] [m/s], constant or a function ``t -> (3,)`` of the time
+        [s] (relative-velocity model, :func:`auvlab.current_plant`). The state, and so what the
+        controller measures, holds the velocity over ground.
+    plant : callable, optional
+        ``plant(t, x, u) -> (12,)`` replacing the plant's state derivative (e.g.
+        ``auvlab.current_plant(current, other_vehicle)``, or a vehicle with different
+        coefficients). It receives copies of x and u. At most one of ``current`` and ``plant``.
 
     Returns
     -------
     ClosedLoopResult
+
+    Raises
+    ------
+    ConfigurationError
+        A controller without ``dt``, ``vehicle`` or ``step``; ``t_final`` shorter than one sample;
+        ``plant`` not callable, or both ``plant`` and ``current`` given.
+    DimensionError, NonFiniteError
+        A wrong shape or NaN in ``x0``, ``u0`` or ``current``; a plant returning a wrong shape;
+        a non-finite state (with ``stop_on_nonfinite``).
+
+    Notes
+    -----
+    Without ``current`` and ``plant`` each RK4 stage evaluates the single-point path of
+    :mod:`auvlab.dynamics` (:func:`rk4_step`); with them the stages call the plant at their own
+    times t_k + j·h, t_k + (j + ½)·h, t_k + (j + 1)·h.
+
+    Examples
+    --------
+    A controller that holds its input, in a 0.2 m/s head current (the vehicle heads north):
+
+    >>> import numpy as np, auvlab as auv
+    >>> x0, u0 = auv.trim(speed=1.0, depth=10.0)
+    >>> class Hold:
+    ...     dt, vehicle = 0.25, auv.NPSAUV()
+    ...     def step(self, x, u_prev):
+    ...         return u_prev, None
+    >>> still = auv.simulate_closed_loop(Hold(), x0, u0, 20.0)
+    >>> head = auv.simulate_closed_loop(Hold(), x0, u0, 20.0, current=[-0.2, 0.0, 0.0])
+    >>> round(float(still.state("u")[-1]), 6), round(float(head.state("u")[-1]), 3)  # [m/s]
+    (1.0, 0.934)
     """
     x0 = as_vector(x0, "x0", N_STATES, labels=STATES)
     u0 = as_vector(u0, "u0", N_INPUTS, labels=INPUTS)
@@ -285,6 +426,7 @@ def simulate_closed_loop(
             f"auvlab.MPCController), got {type(controller).__name__} without {', '.join(missing)}"
         )
     dt = check_positive(controller.dt, "controller.dt")
+    f, description = _resolve_plant(plant, current, controller.vehicle)
     n_steps = round(t_final / dt)
     if n_steps < 1:
         raise ConfigurationError(
@@ -307,12 +449,16 @@ def simulate_closed_loop(
             u_k, info = controller.step(x[:, k], u_prev)
             infos.append(info)
             u[:, k] = u_k
-            x[:, k + 1] = rk4_step(x[:, k], u_k, dt, controller.vehicle, substeps)
+            if f is None:
+                x[:, k + 1] = rk4_step(x[:, k], u_k, dt, controller.vehicle, substeps)
+            else:
+                x[:, k + 1] = _rk4_plant(f, k * dt, x[:, k], u_k, dt, substeps)
             if not np.all(np.isfinite(x[:, k + 1])):
                 if stop_on_nonfinite:
                     raise NonFiniteError(
                         "simulate_closed_loop: the state became non-finite at "
-                        f"t = {(k + 1) * dt:g} s (step {k + 1}); last finite state {x[:, k]}"
+                        f"t = {(k + 1) * dt:g} s (step {k + 1}); plant: {description}; last "
+                        f"finite state {x[:, k]}"
                     )
                 break
             u_prev = u_k
@@ -324,4 +470,5 @@ def simulate_closed_loop(
         info=tuple(infos),
         x_ref=getattr(controller, "x_ref", None),
         label=label,
+        meta={"plant": description},
     )

@@ -360,3 +360,67 @@ def test_public_names_are_importable_from_their_old_places():
         assert getattr(qp_mod, name) is getattr(auvlab, name)
     for name in ("MPCController", "LinearMPC", "StepInfo", "MPCConfig"):
         assert getattr(mpc_mod, name) is getattr(auvlab, name)
+
+
+# ---------------------------------------------------------------------------------------------
+# set_reference: a new reference without a rebuild
+# ---------------------------------------------------------------------------------------------
+
+
+def test_linear_mpc_set_reference_equals_a_fresh_controller():
+    rng, A, B, _ = random_lti(5, nx=3, nu=1)
+    F, G = np.eye(3) + 0.1 * A, 0.1 * B
+    common = dict(Np=12, Nc=6, Q=[1.0, 0.5, 0.2], R=[0.5], du_min=[-2.0], du_max=[2.0])
+    old_ref, new_ref = np.array([1.0, 0.0, 0.0]), np.array([-0.4, 0.2, 0.1])
+    mpc = LinearMPC(F, G, x_ref=old_ref, **common)
+    x, u_prev = rng.normal(size=3), np.zeros(1)
+    for _ in range(5):  # some history: a warm start and a plan for the old reference
+        u, _ = mpc.step(x, u_prev)
+        x, u_prev = F @ x + G @ u, u
+    mpc.set_reference(new_ref)
+    u_set, info_set = mpc.step(x, u_prev)
+    u_new, info_new = LinearMPC(F, G, x_ref=new_ref, **common).step(x, u_prev)
+    u_old, _ = LinearMPC(F, G, x_ref=old_ref, **common).step(x, u_prev)
+    assert abs(u_new[0] - u_prev[0]) < 2.0 - 1e-3  # an interior move: the test can fail
+    assert abs(u_new[0] - u_old[0]) > 1e-2
+    np.testing.assert_allclose(u_set, u_new, rtol=0, atol=1e-8)
+    assert info_set.cost == pytest.approx(info_new.cost, rel=1e-7)
+    np.testing.assert_array_equal(mpc.x_ref, new_ref)
+
+
+def test_auv_set_reference_equals_a_fresh_controller(paper_start):
+    x, u_prev = paper_start
+    mpc = paper_controller(10)
+    with threadpool_limits(1):
+        for _ in range(8):
+            u, _ = mpc.step(x, u_prev)
+            x, u_prev = rk4_step(x, u, 0.25, mpc.vehicle, 5), u
+        new_ref = X_M.copy()
+        new_ref[STATES.index("u")] = 0.55  # just above the current speed: interior moves
+        new_ref[STATES.index("theta")] = np.deg2rad(2.0)
+        mpc.set_reference(new_ref)
+        u_set, info_set = mpc.step(x, u_prev)
+        u_new, info_new = paper_controller(10, x_ref=new_ref).step(x, u_prev)
+        u_old, _ = paper_controller(10).step(x, u_prev)
+    assert info_set.success and info_new.success
+    assert np.max(np.abs(u_new - u_old)) > 1e-3  # the reference matters for this move
+    np.testing.assert_allclose(u_set, u_new, rtol=0, atol=1e-6)  # RPM and rad
+    assert info_set.cost == pytest.approx(info_new.cost, rel=1e-6)
+    np.testing.assert_array_equal(mpc.config.x_ref, new_ref)
+    np.testing.assert_array_equal(mpc.x_ref, new_ref)
+
+
+def test_set_reference_validation(paper_start):
+    from auvlab.exceptions import DimensionError, NonFiniteError
+
+    mpc = paper_controller(5)
+    with pytest.raises(DimensionError, match=r"x_ref: expected shape \(12,\)"):
+        mpc.set_reference(np.zeros(11))
+    bad = X_M.copy()
+    bad[STATES.index("u")] = np.nan
+    with pytest.raises(NonFiniteError, match="x_ref: .*'u'"):
+        mpc.set_reference(bad)
+    np.testing.assert_array_equal(mpc.x_ref, X_M)  # a rejected reference changes nothing
+    lin = LinearMPC([[0.9]], [[0.1]], Np=3, Q=[1.0], R=[0.1], x_ref=[1.0])
+    with pytest.raises(DimensionError, match=r"x_ref: expected shape \(1,\)"):
+        lin.set_reference([1.0, 2.0])

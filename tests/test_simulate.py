@@ -146,3 +146,123 @@ def test_failure_counters_and_short_runs(vehicle):
         auv.simulate_closed_loop(_Flaky(vehicle, None), x0, u0, 0.01)
     with pytest.raises(auv.ConfigurationError, match="dt: expected a number > 0"):
         rk4_step(x0, u0, -0.25, vehicle)
+
+
+# ---------------------------------------------------------------------------------------------
+# Other plants: current= and plant=
+# ---------------------------------------------------------------------------------------------
+
+
+def _scripted_inputs(u0, n, seed=11):
+    rng = np.random.default_rng(seed)
+    inputs = np.tile(u0[:, None], (1, n))
+    inputs[auv.InputIdx.N] += rng.uniform(-50, 50, n)
+    inputs[auv.InputIdx.DELTA_S] += rng.uniform(-0.05, 0.05, n)
+    inputs[auv.InputIdx.DELTA_R] += rng.uniform(-0.05, 0.05, n)
+    return inputs
+
+
+def test_zero_current_and_the_nominal_plant_callable_reproduce_the_default_path(vehicle):
+    x0, u0 = _pitched_state(vehicle)
+    x0[auv.StateIdx.PSI] = 0.8
+    n = 16
+    inputs = _scripted_inputs(u0, n)
+    default = auv.simulate_closed_loop(_Scripted(vehicle, inputs), x0, u0, n * 0.25)
+    zero = auv.simulate_closed_loop(_Scripted(vehicle, inputs), x0, u0, n * 0.25, current=[0, 0, 0])
+    nominal = auv.simulate_closed_loop(
+        _Scripted(vehicle, inputs),
+        x0,
+        u0,
+        n * 0.25,
+        plant=lambda t, x, u: auv.state_derivative(x, u, vehicle),
+    )
+    assert default.meta == {"plant": "nominal"}
+    for other in (zero, nominal):
+        np.testing.assert_allclose(other.x, default.x, rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(other.u, default.u)
+    # open loop, same three ways
+    runs = [
+        auv.simulate_open_loop(vehicle, x0, inputs, 0.25, **kw)
+        for kw in (
+            {},
+            {"current": np.zeros(3)},
+            {"plant": lambda t, x, u: auv.state_derivative(x, u)},
+        )
+    ]
+    for other in runs[1:]:
+        np.testing.assert_allclose(other.x, runs[0].x, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("psi", "current"),
+    [(0.0, [-0.2, 0.0, 0.0]), (0.7, [0.3 * np.cos(0.7), 0.3 * np.sin(0.7), 0.0])],
+    ids=["head current", "following current, heading 40 deg"],
+)
+def test_constant_current_sets_the_uncontrolled_vehicle_at_its_velocity(vehicle, psi, current):
+    # At trim with the input held, the vehicle in a current along its heading ends up with the
+    # still-water trim relative to the water (the relative-velocity dynamics are the still-water
+    # ones), so its ground track moves at the current's velocity relative to the no-current run.
+    # The transient is the surge mode: τ = (m − X_u̇)/(2·r2·C_d0·u) ≈ 54 s at u = 1 m/s (the
+    # slowest point on the way), so the mean over [T − W, T] is off by at most
+    # |v_c|·exp(−(T − W)/τ); allow twice that (T = 480 s, W = 80 s: ≈ 2.4e-4 m/s for 0.2 m/s).
+    x0, u0 = auv.trim(vehicle, 1.0, 10.0)
+    x0[auv.StateIdx.PSI] = psi
+    T, W, dt = 480.0, 80.0, 0.25
+    n, k = round(T / dt), round(W / dt)
+    held = np.tile(u0[:, None], (1, n))
+    still = auv.simulate_open_loop(vehicle, x0, held, dt, substeps=2)
+    drift = auv.simulate_open_loop(vehicle, x0, held, dt, substeps=2, current=current)
+    rate = ((drift.x[:3, -1] - drift.x[:3, -1 - k]) - (still.x[:3, -1] - still.x[:3, -1 - k])) / W
+    M = auv.mass_matrix(vehicle)
+    tau = M[0, 0] / (2.0 * vehicle.r(2) * vehicle.Cd0 * 1.0)
+    assert 40.0 < tau < 70.0
+    tol = 2.0 * np.linalg.norm(current) * np.exp(-(T - W) / tau)
+    np.testing.assert_allclose(rate, current, rtol=0, atol=tol)
+    # and the water speed has returned to the still-water trim
+    assert drift.state("u")[-1] - float(np.dot(current[:2], [np.cos(psi), np.sin(psi)])) == (
+        pytest.approx(1.0, abs=tol)
+    )
+
+
+def test_plant_sees_the_stage_times_and_copies(vehicle):
+    x0, u0 = auv.trim(vehicle, 1.0, 10.0)
+    seen = []
+
+    def plant(t, x, u):
+        seen.append(t)
+        out = auv.state_derivative(x, u, vehicle)
+        x[:] = np.nan  # must not reach the logged trajectory
+        return out
+
+    res = auv.simulate_open_loop(
+        vehicle, x0, np.tile(u0[:, None], (1, 2)), 0.25, substeps=2, plant=plant
+    )
+    assert np.all(np.isfinite(res.x))
+    h = 0.125
+    expected = [
+        tj + dt
+        for k in range(2)
+        for j in range(2)
+        for tj in [0.25 * k + j * h]
+        for dt in (0.0, h / 2, h / 2, h)
+    ]
+    np.testing.assert_allclose(seen, expected, rtol=0, atol=1e-15)
+
+
+def test_other_plants_are_validated(vehicle):
+    x0, u0 = auv.trim(vehicle, 1.0, 10.0)
+    ctrl = _Scripted(vehicle, np.tile(u0[:, None], (1, 4)))
+    with pytest.raises(auv.ConfigurationError, match="plant: expected a callable"):
+        auv.simulate_closed_loop(ctrl, x0, u0, 1.0, plant=np.zeros(12))
+    with pytest.raises(auv.ConfigurationError, match="plant, current: expected at most one"):
+        auv.simulate_closed_loop(
+            ctrl, x0, u0, 1.0, plant=auv.current_plant([0, 0, 0]), current=[0, 0, 0]
+        )
+    with pytest.raises(auv.DimensionError, match=r"plant: expected .* shape \(12,\), got \(6,\)"):
+        auv.simulate_closed_loop(ctrl, x0, u0, 1.0, plant=lambda t, x, u: np.zeros(6))
+    with pytest.raises(auv.DimensionError, match="plant: expected .* numeric"):
+        auv.simulate_open_loop(vehicle, x0, np.ones((5, 2)), 0.25, plant=lambda t, x, u: "fast")
+    with pytest.raises(auv.DimensionError, match=r"current: expected shape \(3,\)"):
+        auv.simulate_closed_loop(ctrl, x0, u0, 1.0, current=[0.1, 0.2])
+    with pytest.raises(auv.NonFiniteError, match="current: .*'north'"):
+        auv.simulate_open_loop(vehicle, x0, np.ones((5, 2)), 0.25, current=[np.nan, 0, 0])

@@ -1,0 +1,306 @@
+"""Ocean current: the vehicle's equations of motion with the relative velocity ν_r = ν − ν_c.
+
+The hydrodynamic forces — added-mass inertia and Coriolis, damping, cross-flow drag, the
+propeller's advance speed, the fin lift — depend on the motion of the vehicle **through the
+water**; the rigid-body inertia and the kinematics on its motion **over ground**. With a current
+of velocity v_c^n (the water's velocity in NED, m/s; uniform in space, irrotational) the body-frame
+current velocity is
+
+    ν_c = [R(Θ)ᵀ v_c^n; 0₃],     ν_r = ν − ν_c,
+
+and Fossen's relative-velocity model (Fossen 2011, sec. 8.3; 2nd ed. 2021, sec. 10.3) is
+
+    M_RB ν̇ + C_RB(ν) ν + M_A ν̇_r + C_A(ν_r) ν_r + D(ν_r) ν_r + g(η) = τ(ν_r, u),
+    η̇ = J(η) ν.
+
+The state keeps the velocity over ground ν (what a navigation system with a DVL in bottom track
+measures). :func:`current_plant` makes a plant ``(t, x, u) -> ẋ`` of this model for
+:func:`auvlab.simulate_closed_loop` and :func:`auvlab.simulate_open_loop` (their ``current=``
+keyword builds one); :func:`state_derivative_in_current` is the validated single evaluation.
+
+Examples
+--------
+>>> import numpy as np, auvlab as auv
+>>> x0, u0 = auv.trim(speed=1.0, depth=10.0)   # heading north
+>>> xdot = auv.state_derivative_in_current(x0, u0, [-0.2, 0.0, 0.0])   # 0.2 m/s head current
+>>> round(float(xdot[auv.StateIdx.X]), 6), bool(xdot[auv.StateIdx.U] < 0)   # drag at u_r = 1.2
+(1.0, True)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from ._validation import as_vector
+from .conventions import INPUTS, N_INPUTS, N_STATES, STATES
+from .dynamics import _state_derivative_one, check_vehicle
+from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
+from .rigid_body import rigid_body_mass_matrix
+from .vehicles.npsauv import NPSAUV, mass_matrix
+
+__all__ = ["CURRENT_RATE_STEP", "CurrentPlant", "current_plant", "state_derivative_in_current"]
+
+CURRENT_RATE_STEP = 1e-4
+"""Time step [s] of the central difference that gives dv_c^n/dt of a time-varying current."""
+
+_ZERO3 = np.zeros(3)
+
+
+def _cross(a: tuple, b: tuple) -> tuple[float, float, float]:
+    """a × b for 3-tuples of floats (np.cross costs ~15 µs on (3,) arrays, this ~0.3 µs)."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _rigid_body_coriolis(vehicle: NPSAUV, nu: object) -> np.ndarray:
+    """The vector C_RB(ν)ν (6,) that the vehicle's force model subtracts, sign errors included.
+
+    :func:`auvlab.vehicles.npsauv.hydrodynamic_coriolis_forces` returns the hydrodynamic terms
+    minus this vector: −C_RB(ν)ν (:func:`auvlab.rigid_body.rigid_body_coriolis_product`), and
+    for the ``"mss"`` variant also MSS's two sign errors of C_RB (heave and pitch), which belong
+    to the rigid body and so are evaluated at ν here.
+    """
+    return np.array(_RigidBody(vehicle).coriolis(tuple(float(c) for c in nu)))
+
+
+class _RigidBody:
+    """C_RB(ν)ν with Python floats (a tenth of the numpy calls' cost on one (6,) vector)."""
+
+    def __init__(self, vehicle: NPSAUV) -> None:
+        self.mass = float(vehicle.mass)
+        self.r_g = tuple(float(c) for c in vehicle.r_g)
+        self.inertia = tuple(tuple(float(c) for c in row) for row in vehicle.inertia)
+        self.mss = vehicle.variant == "mss"
+        self.Iz_minus_Ix = float(vehicle.Iz - vehicle.Ix)
+
+    def coriolis(self, nu: tuple) -> list[float]:
+        u, vv, w, p, q, r = nu
+        m, rg, om = self.mass, self.r_g, (p, q, r)
+        I_om = tuple(row[0] * p + row[1] * q + row[2] * r for row in self.inertia)
+        wxv = _cross(om, (u, vv, w))
+        wxwxr = _cross(om, _cross(om, rg))
+        rxwxv = _cross(rg, wxv)
+        wxIw = _cross(om, I_om)
+        c = [m * (wxv[i] + wxwxr[i]) for i in range(3)] + [m * rxwxv[i] + wxIw[i] for i in range(3)]
+        if self.mss:
+            xg, yg, zg = rg
+            c[2] -= 2.0 * m * (vv * p - u * q + xg * p * r + yg * q * r - zg * (p * p + q * q))
+            c[4] += 2.0 * self.Iz_minus_Ix * p * r
+        return c
+
+
+def _rotation(phi: float, theta: float, psi: float) -> np.ndarray:
+    """R_zyx(φ, θ, ψ) (body to NED) without validation (same entries as auvlab.rotation_zyx)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    return np.array(
+        (
+            (cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st),
+            (sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf),
+            (-st, ct * sf, ct * cf),
+        )
+    )
+
+
+class _CurrentModel:
+    """Per-vehicle constants of the relative-velocity model and its evaluation (no checks)."""
+
+    def __init__(self, vehicle: NPSAUV) -> None:
+        v = vehicle
+        self.vehicle = v
+        self.rigid_body = _RigidBody(v)
+        self.Minv = np.asarray(v.inverse_mass_matrix)
+        M_RB = rigid_body_mass_matrix(v.mass, v.r_g, v.inertia)
+        self.M_A = mass_matrix(v) - M_RB
+        self.displaced_mass = v.B / v.g  # ρ∇ [kg]
+        self.r_b = np.asarray(v.r_b, dtype=float)
+
+    def derivative(
+        self, x: np.ndarray, u: np.ndarray, vc_n: np.ndarray, ac_n: np.ndarray
+    ) -> np.ndarray:
+        R = _rotation(x[3], x[4], x[5])
+        vc_b = R.T @ vc_n
+        x_r = x.copy()
+        x_r[6:9] -= vc_b  # ν_r = ν − ν_c (no angular part)
+        out = _state_derivative_one(x_r, u, self.vehicle)  # [J(η) ν_r; M⁻¹ τ(η, ν_r, u)]
+        out[:3] += vc_n  # J(η) ν = J(η) ν_r + [v_c^n; 0]
+        ac_b = R.T @ ac_n
+        nu_c_dot = np.zeros(6)
+        nu_c_dot[:3] = ac_b - _cross(x[9:12].tolist(), vc_b.tolist())  # −ω × v_c + Rᵀ v̇_c^n
+        rb = self.rigid_body
+        tau = np.subtract(rb.coriolis(x_r[6:].tolist()), rb.coriolis(x[6:].tolist()))
+        tau += self.M_A @ nu_c_dot
+        if ac_n.any():  # Froude–Krylov force of an accelerating current (at the centre of buoyancy)
+            tau[:3] += self.displaced_mass * ac_b
+            tau[3:] += self.displaced_mass * np.array(_cross(self.r_b.tolist(), ac_b.tolist()))
+        out[6:] += self.Minv @ tau
+        return out
+
+
+def _constant_current(current: object) -> np.ndarray:
+    return as_vector(current, "current", 3, labels=("north", "east", "down"))
+
+
+class CurrentPlant:
+    """The plant ``(t, x, u) -> ẋ`` of a vehicle in an ocean current (see :func:`current_plant`).
+
+    Attributes
+    ----------
+    vehicle : NPSAUV
+    current : (3,) ndarray or callable
+        The current's NED velocity [m/s], or a function ``t -> (3,)``.
+    """
+
+    def __init__(self, current: object, vehicle: NPSAUV | None = None) -> None:
+        self.vehicle = check_vehicle(vehicle)
+        self._model = _CurrentModel(self.vehicle)
+        if callable(current):
+            self.current: np.ndarray | Callable[[float], object] = current
+            self._constant = None
+            self.velocity(0.0)  # fail now, naming the argument, not inside the integration
+        else:
+            self._constant = _constant_current(current)
+            self._constant.flags.writeable = False
+            self.current = self._constant
+
+    def velocity(self, t: float) -> np.ndarray:
+        """The current's NED velocity v_c^n(t) (3,) [m/s], checked."""
+        if self._constant is not None:
+            return self._constant
+        return as_vector(self.current(t), f"current({t:g})", 3, labels=("north", "east", "down"))
+
+    def rate(self, t: float) -> np.ndarray:
+        """dv_c^n/dt (3,) [m/s²]: zero for a constant current, else a central difference."""
+        if self._constant is not None:
+            return _ZERO3
+        h = CURRENT_RATE_STEP
+        return (self.velocity(t + h) - self.velocity(t - h)) / (2.0 * h)
+
+    def __call__(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """ẋ (12,) at time ``t`` [s], state ``x`` (12,) (ν over ground), input ``u`` (5,)."""
+        return self._model.derivative(
+            np.asarray(x, dtype=float), np.asarray(u, dtype=float), self.velocity(t), self.rate(t)
+        )
+
+    def __repr__(self) -> str:
+        what = self.current if self._constant is None else self._constant.tolist()
+        return f"CurrentPlant(current={what!r}, variant={self.vehicle.variant!r})"
+
+
+def current_plant(current: object, vehicle: NPSAUV | None = None) -> CurrentPlant:
+    """A plant ``(t, x, u) -> ẋ`` of the vehicle in an ocean current.
+
+    Parameters
+    ----------
+    current : (3,) array_like or callable
+        The water's velocity over ground in NED, v_c^n = [north, east, down] [m/s]: constant, or
+        a function ``t -> (3,)`` of the time t [s] for a current that changes slowly with time
+        (uniform in space).
+    vehicle : NPSAUV, optional
+        Default ``NPSAUV()``.
+
+    Returns
+    -------
+    CurrentPlant
+        Callable ``plant(t, x, u) -> (12,)`` for the ``plant=`` keyword of
+        :func:`auvlab.simulate_closed_loop` / :func:`auvlab.simulate_open_loop`; the state ``x``
+        holds the velocity over ground ν.
+
+    Raises
+    ------
+    DimensionError, NonFiniteError
+        ``current`` (or ``current(0)``) is not a finite (3,) vector; the message names it.
+    ConfigurationError
+        ``vehicle`` is not a vehicle.
+
+    Notes
+    -----
+    With ν_c = [Rᵀ v_c^n; 0] and ν_r = ν − ν_c, Fossen's model (module docstring) is solved for
+    the acceleration over ground::
+
+        M ν̇ = τ(η, ν_r, u) + C_RB(ν_r) ν_r − C_RB(ν) ν + M_A ν̇_c + τ_FK,
+        ν̇_c = [−ω × Rᵀ v_c^n + Rᵀ v̇_c^n; 0],      η̇ = J(η) ν,
+
+    where τ(η, ν_r, u) is the vehicle's still-water force model (:func:`auvlab.forces`, which
+    contains −C_RB(ν_r)ν_r; the rigid-body term is moved back to ν) at the relative velocity,
+    and M = M_RB + M_A. For a current constant in NED this is exactly the still-water model in
+    ν_r plus the rotation of ν_c (for an irrotational current M_RB ν̇ + C_RB(ν)ν = M_RB ν̇_r +
+    C_RB(ν_r)ν_r, Fossen 2011, sec. 8.3), and zero current gives :func:`auvlab.state_derivative`
+    to round-off. For a time-varying current v̇_c^n comes from a central difference (step
+    :data:`CURRENT_RATE_STEP`), and the ambient pressure gradient of the accelerating water,
+    the Froude–Krylov force τ_FK = ρ∇ [a_c; r_b × a_c] with a_c = Rᵀ v̇_c^n (Newman 1977,
+    *Marine Hydrodynamics*, ch. 4), is added — Fossen's equation assumes v̇_c^n ≈ 0, where
+    τ_FK vanishes. With it a neutrally buoyant body with r_g = r_b at rest in the water moves
+    with the water.
+
+    Examples
+    --------
+    >>> import numpy as np, auvlab as auv
+    >>> plant = auv.current_plant([0.0, 0.3, 0.0])   # 0.3 m/s towards east
+    >>> x = auv.state_vector(z=10.0, v=0.3)          # at rest in the water, heading north
+    >>> xdot = plant(0.0, x, auv.input_vector())
+    >>> np.round(xdot[:3], 12) + 0.0, bool(np.allclose(xdot[3:], 0.0, atol=1e-12))
+    (array([0. , 0.3, 0. ]), True)
+    """
+    return CurrentPlant(current, vehicle)
+
+
+def state_derivative_in_current(
+    x: object,
+    u: object,
+    current: object,
+    current_rate: object | None = None,
+    vehicle: NPSAUV | None = None,
+) -> np.ndarray:
+    """ẋ of the vehicle in an ocean current, validated (one evaluation of :func:`current_plant`).
+
+    Parameters
+    ----------
+    x : (12,) array_like
+        State [η; ν] with ν the velocity over ground (SI, rad).
+    u : (5,) array_like
+        Inputs (planes in rad, n in RPM).
+    current : (3,) array_like
+        The current's NED velocity v_c^n [m/s].
+    current_rate : (3,) array_like, optional
+        Its time derivative dv_c^n/dt [m/s²] (default zero).
+    vehicle : NPSAUV, optional
+        Default ``NPSAUV()``.
+
+    Returns
+    -------
+    xdot : (12,) ndarray
+
+    Raises
+    ------
+    DimensionError, NonFiniteError
+        A wrong shape or a NaN/inf; the message names the argument.
+    SingularityError
+        θ within about 1e-6 rad of ±90°.
+
+    Notes
+    -----
+    The equations are those of :func:`current_plant`.
+
+    Examples
+    --------
+    >>> import numpy as np, auvlab as auv
+    >>> x, u = auv.trim(speed=1.0, depth=10.0)
+    >>> still = auv.state_derivative(x, u)
+    >>> bool(np.array_equal(auv.state_derivative_in_current(x, u, [0, 0, 0]), still))
+    True
+    """
+    vehicle = check_vehicle(vehicle)
+    xv = as_vector(x, "x", N_STATES, labels=STATES)
+    uv = as_vector(u, "u", N_INPUTS, labels=INPUTS)
+    vc = _constant_current(current)
+    if current_rate is None:
+        ac = _ZERO3
+    else:
+        ac = as_vector(current_rate, "current_rate", 3, labels=("north", "east", "down"))
+    if abs(math.cos(xv[4])) < THETA_SINGULARITY_MARGIN:
+        euler_rate_matrix(xv[3], xv[4])  # raises SingularityError naming theta
+    return _CurrentModel(vehicle).derivative(xv, uv, vc, ac)
