@@ -148,6 +148,12 @@ def _add_paper_parser(subparsers: Any) -> None:
         "--vehicle-variant", choices=("corrected", "mss"), help="vehicle model (corrected)"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--jobs",
+        metavar="J",
+        type=int,
+        help="horizons simulated in parallel processes (default: one per CPU core; 1 = in turn)",
+    )
     p.set_defaults(func=_cmd_paper)
 
 
@@ -171,8 +177,10 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         changes["q_reading"] = args.q_reading
     if args.vehicle_variant is not None:
         changes["vehicle_variant"] = args.vehicle_variant
+    if args.jobs is not None and args.jobs < 1:
+        raise ConfigurationError(f"--jobs: expected an integer >= 1, got {args.jobs}")
     scenario = dataclasses.replace(paper.PaperScenario(), **changes)
-    result = paper.run(scenario, progress=not args.no_progress)
+    result = paper.run(scenario, progress=not args.no_progress, jobs=args.jobs)
     written = paper.write_outputs(result, args.out)
     print(result.table())
     print(f"wrote {len(written)} files to {args.out}/")

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -38,6 +39,7 @@ from .conventions import INPUTS, STATES, StateIdx
 from .dynamics import _state_derivative_one, check_vehicle, state_derivative_batch
 from .exceptions import ConfigurationError, DimensionError, NonFiniteError
 from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
+from .vehicles.npsauv import NPSAUV
 
 if TYPE_CHECKING:
     import control as ct
@@ -169,6 +171,46 @@ def _jacobian(
     if not np.isfinite(J).all():
         raise NonFiniteError("linearize: the Jacobian has non-finite entries at this (x0, u0)")
     return J[:, :nx], J[:, nx:]
+
+
+def _vehicle_jacobian(
+    vehicle: NPSAUV, x: np.ndarray, u: np.ndarray, in_idx: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, drift) of the vehicle by central differences, for validated (12,) / (5,) arrays.
+
+    The per-sample path of :class:`~auvlab.mpc.MPCController`: the same steps and formula as
+    :func:`linearize`, with the unperturbed point as one more column of the single batch
+    evaluation, so the drift is that column (equal to :func:`~auvlab.dynamics.state_derivative`
+    to round-off rather than bit for bit) and no model object is built.
+    """
+    nx = x.size
+    rows = _jacobian_rows(nx, in_idx)
+    nz = rows.size
+    xu0 = np.concatenate([x, u])
+    z0 = xu0[rows]
+    step = _REL_STEP["central"] * np.maximum(np.abs(z0), 1.0)
+    zp, zm = z0 + step, z0 - step
+    XU = np.empty((xu0.size, 2 * nz + 1))
+    XU[:] = xu0[:, None]
+    cols = np.arange(nz)
+    XU[rows, cols] = zp
+    XU[rows, cols + nz] = zm
+    fz = state_derivative_batch(XU[:nx], XU[nx:], vehicle)
+    J = (fz[:, :nz] - fz[:, nz : 2 * nz]) / (zp - zm)
+    drift = fz[:, -1]
+    if not (np.isfinite(J).all() and np.isfinite(drift).all()):
+        raise NonFiniteError(
+            "linearize: the Jacobian or f(x0, u0) has non-finite entries at this (x0, u0)"
+        )
+    return J[:, :nx], J[:, nx:], drift
+
+
+@lru_cache(maxsize=8)
+def _jacobian_rows(nx: int, in_idx: tuple[int, ...]) -> np.ndarray:
+    """Rows of [x; u] that are differentiated: every state, then the selected inputs."""
+    rows = np.concatenate([np.arange(nx), nx + np.asarray(in_idx, dtype=int)])
+    rows.flags.writeable = False
+    return rows
 
 
 def linearize(

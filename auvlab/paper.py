@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -307,6 +308,7 @@ def run(
     horizons: tuple[int, ...] | None = None,
     t_final: float | None = None,
     progress: bool = False,
+    jobs: int | None = 1,
 ) -> PaperRun:
     """Simulate the paper's closed loop for each horizon.
 
@@ -319,7 +321,12 @@ def run(
     t_final : float, optional
         Override ``scenario.t_final`` [s].
     progress : bool
-        Show a progress bar per horizon.
+        Show a progress bar per horizon (with ``jobs > 1``: one line per finished horizon).
+    jobs : int or None, default 1
+        Horizons simulated at the same time, each in its own process; ``None`` = one per CPU
+        core (at most one per horizon). The results do not depend on it: every horizon is the
+        same deterministic computation. On a machine with spare cores, the per-step timings
+        recorded in the results are those of the parallel runs.
 
     Returns
     -------
@@ -340,11 +347,43 @@ def run(
     if changes:
         scenario = replace(scenario, **changes)
     x0, u0 = scenario.initial_condition()
-    results: dict[int, ClosedLoopResult] = {}
-    summary: dict[int, dict[str, Any]] = {}
-    for Np in scenario.horizons:
-        results[Np], summary[Np] = _run_one(scenario, Np, x0, u0, progress)
+    if jobs is None:
+        jobs = os.cpu_count() or 1
+    jobs = min(check_int(jobs, "jobs", minimum=1), len(scenario.horizons))
+    done: dict[int, tuple[ClosedLoopResult, dict[str, Any]]] = {}
+    if jobs == 1:
+        for Np in scenario.horizons:
+            done[Np] = _run_one(scenario, Np, x0, u0, progress)
+    else:
+        done = _run_parallel(scenario, x0, u0, jobs, progress)
+    results = {Np: done[Np][0] for Np in scenario.horizons}
+    summary = {Np: done[Np][1] for Np in scenario.horizons}
     return PaperRun(scenario=scenario, results=results, summary=summary)
+
+
+def _run_parallel(
+    scenario: PaperScenario, x0: np.ndarray, u0: np.ndarray, jobs: int, progress: bool
+) -> dict[int, tuple[ClosedLoopResult, dict[str, Any]]]:
+    """Every horizon in a pool of ``jobs`` processes, the longest (slowest) submitted first."""
+    import multiprocessing
+    import sys
+    import time
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # fork (Linux) starts the workers with auvlab already imported; spawn elsewhere
+    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    order = sorted(scenario.horizons, reverse=True)
+    out: dict[int, tuple[ClosedLoopResult, dict[str, Any]]] = {}
+    t0 = time.perf_counter()
+    ctx = multiprocessing.get_context(method)
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        futures = {pool.submit(_run_one, scenario, Np, x0, u0, False): Np for Np in order}
+        for fut in as_completed(futures):
+            Np = futures[fut]
+            out[Np] = fut.result()
+            if progress:
+                print(f"Np = {Np}: done after {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return out
 
 
 def _run_one(

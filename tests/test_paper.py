@@ -148,6 +148,7 @@ def test_cli_writes_figures_trajectories_and_summary(tmp_path, capsys):
     [
         (["--horizons", "0"], "--horizons: expected integers >= 1, got [0]"),
         (["--t-final", "-3"], "--t-final: expected seconds > 0, got -3"),
+        (["--jobs", "0"], "--jobs: expected an integer >= 1, got 0"),
     ],
 )
 def test_cli_rejects_bad_flags_without_traceback(argv, message, capsys, tmp_path):
@@ -155,3 +156,18 @@ def test_cli_rejects_bad_flags_without_traceback(argv, message, capsys, tmp_path
     err = capsys.readouterr().err
     assert status == 2
     assert message in err and "Traceback" not in err
+
+
+def test_parallel_horizons_give_the_same_results_as_sequential():
+    """jobs > 1 runs each horizon in its own process: the same deterministic computation."""
+    seq = paper.run(horizons=(10, 5, 20), t_final=4.0, jobs=1)
+    par = paper.run(horizons=(10, 5, 20), t_final=4.0, jobs=2)
+    assert list(par.results) == [10, 5, 20]  # in the scenario's order, not completion order
+    for Np in (10, 5, 20):
+        np.testing.assert_array_equal(par.results[Np].x, seq.results[Np].x)
+        np.testing.assert_array_equal(par.results[Np].u, seq.results[Np].u)
+        assert [i.status for i in par.results[Np].info] == [i.status for i in seq.results[Np].info]
+        same = {k: v for k, v in seq.summary[Np].items() if not k.startswith("step_time")}
+        assert {k: par.summary[Np][k] for k in same} == same
+    with pytest.raises(auv.ConfigurationError, match="jobs"):
+        paper.run(horizons=(10,), t_final=1.0, jobs=0)
