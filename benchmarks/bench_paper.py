@@ -1,9 +1,11 @@
 """Wall time of the whole paper reproduction: ``auvlab.paper.run()`` and the ``auvlab paper`` CLI.
 
 ``paper.run()`` with the default horizons (5, 10, 20, 40) and 240 s each simulates
-4 × 960 closed-loop steps (controller + RK4 plant); the CLI adds the interpreter start, the
-imports, the five figures and the CSV/JSON files. The split between the controller (the sum of
-``StepInfo.timings["total"]``) and the rest (mostly the RK4 plant) comes from the same run.
+4 × 960 closed-loop steps (controller + RK4 plant), in turn; the CLI adds the interpreter start,
+the imports, the five figures and the CSV/JSON files, and by default runs the horizons in
+parallel processes (one per core) — it is timed that way and with ``--jobs 1``. The split
+between the controller (the sum of ``StepInfo.timings["total"]``) and the rest (mostly the RK4
+plant) comes from the same run.
 
 Run alone: ``python benchmarks/bench_paper.py [--quick]``.
 """
@@ -66,16 +68,34 @@ def run(quick: bool = False) -> list[C.Section]:
     data["controller_s"] = ctrl_total
 
     env = dict(os.environ, MPLBACKEND="Agg")
-    with tempfile.TemporaryDirectory() as tmp:
-        cmd = [*_auvlab_cli(), "paper", "--out", tmp, "--no-progress", *cli_extra]
-        t0 = time.perf_counter()
-        proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
-        cli_wall = time.perf_counter() - t0
+    cli: dict[str, tuple[float, int, str]] = {}
+    for label, jobs in (("default", []), ("jobs1", ["--jobs", "1"])):
+        with tempfile.TemporaryDirectory() as tmp:
+            cmd = [*_auvlab_cli(), "paper", "--out", tmp, "--no-progress", *cli_extra, *jobs]
+            t0 = time.perf_counter()
+            proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
+            shown = " ".join(["auvlab", *cmd[1:]]).replace(tmp, "DIR")
+            cli[label] = (time.perf_counter() - t0, proc.returncode, shown)
+            if proc.returncode != 0:
+                cli[label] = (
+                    *cli[label][:2],
+                    shown + f" — failed:\n\n```\n{proc.stderr[-2000:]}\n```",
+                )
+    cli_wall, rc, shown = cli["default"]
+    cli1_wall, rc1, shown1 = cli["jobs1"]
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-c", "import auvlab.paper"], env=env, check=False)
     import_wall = time.perf_counter() - t0
-    data.update({"cli_wall_s": cli_wall, "cli_rc": proc.returncode, "import_wall_s": import_wall})
-    shown = " ".join(["auvlab", *cmd[1:]]).replace(tmp, "DIR")
+    data.update(
+        {
+            "cli_wall_s": cli_wall,
+            "cli_rc": rc,
+            "cli_jobs1_wall_s": cli1_wall,
+            "cli_jobs1_rc": rc1,
+            "import_wall_s": import_wall,
+            "cpu_count": os.cpu_count(),
+        }
+    )
     scope = (
         "default horizons (5, 10, 20, 40), 240 s each"
         if not quick
@@ -89,19 +109,18 @@ def run(quick: bool = False) -> list[C.Section]:
             ["Np", "steps", "controller total", "step median [ms]", "step max [ms]", "QP fails"],
             rows,
         )
-        + f"\n\nCLI `{shown}` (MPLBACKEND=Agg, a fresh process): **{cli_wall:.1f} s** wall "
-        f"(exit status {proc.returncode}); `python -c 'import auvlab.paper'` alone: "
-        f"{import_wall:.2f} s."
+        + f"\n\nCLI `{shown}` (MPLBACKEND=Agg, a fresh process; by default the horizons run in "
+        f"parallel, one process per CPU core, {os.cpu_count()} here): **{cli_wall:.1f} s** wall "
+        f"(exit status {rc}). The same with the horizons in turn, `{shown1}`: {cli1_wall:.1f} s "
+        f"(exit status {rc1}). `python -c 'import auvlab.paper'` alone: {import_wall:.2f} s."
     )
-    if proc.returncode != 0:
-        body += f"\n\nThe CLI failed:\n\n```\n{proc.stderr[-2000:]}\n```"
     sec = C.Section("paper", "The whole `auvlab paper` run", body, data)
     if not quick:
         sec.goals.append(
             (
                 "`auvlab paper` (default horizons) under 10 s end to end",
-                f"CLI {cli_wall:.1f} s, paper.run() {wall:.1f} s",
-                cli_wall < 10.0,
+                f"CLI {cli_wall:.1f} s (--jobs 1: {cli1_wall:.1f} s), paper.run() {wall:.1f} s",
+                cli_wall < 10.0 and rc == 0,
             )
         )
     sec.seconds = time.perf_counter() - t_start
