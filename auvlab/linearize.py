@@ -179,7 +179,7 @@ def _vehicle_jacobian(
     """(A, B, drift) of the vehicle by central differences, for validated (12,) / (5,) arrays.
 
     The per-sample path of :class:`~auvlab.mpc.MPCController`: the same steps and formula as
-    :func:`linearize`, with the unperturbed point as one more column of the single batch
+    :func:`linearize`, with the unperturbed point as the first column of the single batch
     evaluation, so the drift is that column (equal to :func:`~auvlab.dynamics.state_derivative`
     to round-off rather than bit for bit) and no model object is built.
     """
@@ -191,17 +191,17 @@ def _vehicle_jacobian(
     step = _REL_STEP["central"] * np.maximum(np.abs(z0), 1.0)
     zp, zm = z0 + step, z0 - step
     XU = np.empty((xu0.size, 2 * nz + 1))
-    XU[:] = xu0[:, None]
-    cols = np.arange(nz)
+    XU[:] = xu0[:, None]  # column 0 is (x0, u0) itself
+    cols = np.arange(1, nz + 1)
     XU[rows, cols] = zp
     XU[rows, cols + nz] = zm
     fz = state_derivative_batch(XU[:nx], XU[nx:], vehicle)
-    J = (fz[:, :nz] - fz[:, nz : 2 * nz]) / (zp - zm)
-    drift = fz[:, -1]
-    if not (np.isfinite(J).all() and np.isfinite(drift).all()):
-        raise NonFiniteError(
-            "linearize: the Jacobian or f(x0, u0) has non-finite entries at this (x0, u0)"
-        )
+    drift = fz[:, 0]
+    if not np.isfinite(drift).all():
+        raise NonFiniteError(f"linearize: f(x0, u0) is not a finite ({nx},) vector: {drift}")
+    J = (fz[:, 1 : nz + 1] - fz[:, nz + 1 :]) / (zp - zm)
+    if not np.isfinite(J).all():
+        raise NonFiniteError("linearize: the Jacobian has non-finite entries at this (x0, u0)")
     return J[:, :nx], J[:, nx:], drift
 
 

@@ -19,6 +19,7 @@ the arguments by name are resolved by :mod:`auvlab.mpc_arguments`.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -26,11 +27,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validation import as_vector, check_int, check_positive
-from .conventions import INPUT_UNITS, INPUTS, N_INPUTS, N_STATES, STATE_UNITS, STATES
+from .conventions import INPUT_UNITS, INPUTS, N_INPUTS, N_STATES, STATE_UNITS, STATES, StateIdx
 from .discretize import discretize
 from .dynamics import check_vehicle
 from .exceptions import ConfigurationError
-from .linearize import linearize
+from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
+from .linearize import _vehicle_jacobian
 from .mpc_arguments import bounds_by_name, named_weights
 from .prediction import state_prediction
 from .qp_solver import QPSolver
@@ -324,6 +326,7 @@ class MPCController(RecedingHorizon):
             raise ConfigurationError(f"inputs: names must be distinct, got {list(inputs)}")
         self.inputs = inputs
         self.input_indices = np.array([INPUTS.index(n) for n in inputs])
+        self._input_idx = tuple(int(i) for i in self.input_indices)  # hashable, for the Jacobian
         self.dt = check_positive(dt, "dt")
         u_min, u_max = bounds_by_name(
             input_bounds, inputs, "input_bounds", INPUT_UNITS, symmetric_scalar=False
@@ -447,9 +450,12 @@ class MPCController(RecedingHorizon):
         t0 = time.perf_counter()
         xv = as_vector(x, "x", N_STATES, labels=STATES)
         up = as_vector(u_prev, "u_prev", N_INPUTS, labels=INPUTS)
-        lin = linearize(self.vehicle, xv, up, inputs=self.inputs)
+        if abs(math.cos(xv[StateIdx.THETA])) < THETA_SINGULARITY_MARGIN:
+            euler_rate_matrix(xv[StateIdx.PHI], xv[StateIdx.THETA])  # raises, naming theta
+        # linearize(self.vehicle, xv, up, inputs=self.inputs) without re-validating its arguments
+        A, B, drift = _vehicle_jacobian(self.vehicle, xv, up, self._input_idx)
         t1 = time.perf_counter()
-        disc = discretize(lin.A, lin.B, self.dt, lin.drift)
+        disc = discretize(A, B, self.dt, drift)
         t2 = time.perf_counter()
         pred = state_prediction(disc.F, disc.G, self.Np, self.Nc, disc.h)
         X_free = (pred.c.reshape(self.Np, N_STATES) + xv).reshape(-1)  # x_k + X̃, no tiling

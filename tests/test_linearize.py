@@ -218,3 +218,22 @@ def test_n_and_stern_plane_control_speed_and_pitch(trim_model: AffineModel) -> N
     assert np.abs(lin.B[lat, col]).max() < 1e-2 * abs(lin.B[auv.StateIdx.Q, col])
     n_col = lin.input_names.index("n")
     assert np.abs(lin.B[lat, n_col]).max() < 1e-3 * abs(lin.B[auv.StateIdx.U, n_col])
+
+
+def test_the_controllers_jacobian_path_equals_linearize():
+    """MPCController.step differentiates through a private path (no re-validation, the drift
+    from the same batch call): it must give linearize's A and B, and its drift to round-off."""
+    from auvlab.linearize import _vehicle_jacobian
+
+    rng = np.random.default_rng(5)
+    for vehicle in (auv.NPSAUV(), auv.NPSAUV("mss")):
+        for _ in range(5):
+            x = auv.state_vector(u=rng.uniform(0.3, 2.0), z=10.0)
+            x[3:5] = rng.uniform(-0.4, 0.4, 2)
+            x[7:] = rng.uniform(-0.1, 0.1, 5)
+            u = auv.input_vector(delta_s=rng.uniform(-0.3, 0.3), n=rng.uniform(300, 1500))
+            ref = auv.linearize(vehicle, x, u, inputs=["n", "delta_s"])
+            A, B, drift = _vehicle_jacobian(vehicle, x, u, (4, 1))
+            np.testing.assert_array_equal(A, ref.A)
+            np.testing.assert_array_equal(B, ref.B)
+            np.testing.assert_allclose(drift, ref.drift, rtol=1e-12, atol=1e-15)
