@@ -2,11 +2,11 @@
 
 :class:`QPSolver` solves a :class:`~auvlab.qp.CondensedQP` with ProxQP (one solver object per
 problem size, updated and warm-started at every call), or with any :mod:`qpsolvers` backend for
-cross-checks. A ProxQP answer is *polished*: the active set read off ProxQP's multipliers is
-solved exactly (one KKT system) and the result is accepted only if it satisfies every constraint
-and every multiplier sign, which certifies it as the exact minimizer of the (strictly convex) QP.
-When ProxQP fails or its answer cannot be certified, an optional exact fallback backend
-(``fallback="daqp"``, a dual active-set method) solves the same QP.
+cross-checks. A ProxQP answer whose duality gap is not tiny is *polished*: the active set read
+off ProxQP's multipliers is solved exactly (one KKT system) and the result is accepted only if it
+satisfies every constraint and every multiplier sign, which certifies it as the exact minimizer
+of the (strictly convex) QP. When ProxQP fails or its answer cannot be certified, an optional
+exact fallback backend (``fallback="daqp"``, a dual active-set method) solves the same QP.
 
 Why this is needed: the soft state bounds carry an exact-penalty weight (ρ = 1e5) that is
 10³–10⁵ times the curvature of the move cost. The multiplier of ``s >= 0`` (or those of the
@@ -17,12 +17,19 @@ limit (on the paper's alternative weight readings, 266 of 960 steps at Np = 10).
 gap tolerance only turns wrong answers into "max_iter". Polishing recovers the exact answer from
 the approximate one; the fallback covers the rest.
 
+Every wrong "solved" answer seen had a duality gap above 1e-6, and no answer with a gap at or
+below 1e-6 was off by more than 2.5e-8 of a rate limit (5,760 QPs of the paper's loops at three
+weight readings, against DAQP). So by default (``polish="auto"``) an answer with
+``|gap| <= polish_gap`` = 1e-6 is taken as ProxQP returned it, without the polishing step that
+costs about as much again as the ProxQP call; every other "solved" answer is polished.
+``polish=True`` polishes (and so certifies) every answer.
+
 Examples
 --------
 >>> from auvlab.qp import build_condensed_qp
 >>> qp = build_condensed_qp([1.0, 1.0], [[1.0], [1.0]], [0.0], Q=[1.0], R=[1.0],
 ...                         du_min=[-0.5], du_max=[0.5])
->>> res = QPSolver().solve(qp)
+>>> res = QPSolver(polish=True).solve(qp)
 >>> res.status, res.polished, float(res.du[0])   # unconstrained -2/3, rate limit 0.5
 ('solved', True, -0.5)
 """
@@ -101,7 +108,8 @@ class QPResult:
     solver : str
         Backend whose answer is returned ("proxsuite", or the fallback's name).
     polished : bool
-        The answer is ProxQP's, certified and made exact by :func:`polish`.
+        The answer is ProxQP's, certified and made exact by :func:`polish` (False for an
+        answer used as ProxQP returned it, see ``QPSolver(polish=...)``).
     primary_status : str or None
         When the fallback answered: what ProxQP reported ("max_iter", "inaccurate", ...). When
         no fallback finds a solution either, the result is ProxQP's, with its status.
@@ -151,9 +159,13 @@ class QPSolver:
         ProxQP's primal and dual infeasibility tolerances. ProxSuite's default (1e-4) declared
         feasible soft-constrained QPs with a large exact penalty (ρ ≥ 1e4) infeasible; at 1e-12
         those solve, and a truly infeasible QP ends at ``max_iter`` instead (status "max_iter").
-    polish : bool, default True
-        ProxQP: certify and refine a "solved" answer with :func:`polish`; an answer that does
-        not certify is "inaccurate" (and goes to the fallback, if any).
+    polish : {"auto", True, False}, default "auto"
+        ProxQP: certify and refine a "solved" answer with :func:`polish` — always (True), never
+        (False), or when ProxQP's duality gap exceeds ``polish_gap`` ("auto"). An answer that
+        does not certify is "inaccurate" (and goes to the fallback, if any).
+    polish_gap : float, default 1e-6
+        With ``polish="auto"``: the largest |duality gap| (objective units) at which ProxQP's
+        answer is used without polishing (module docstring: the measurements behind 1e-6).
     fallback : str, sequence of str, or None, default None
         Exact active-set qpsolvers backends ("daqp", "quadprog"), tried in order when ProxQP
         fails or its answer does not certify. The controllers use ("daqp", "quadprog"): DAQP
@@ -195,7 +207,8 @@ class QPSolver:
         check_duality_gap: bool = True,
         feasibility_tol: float = 1e-6,
         eps_infeasible: float = 1e-12,
-        polish: bool = True,
+        polish: bool | str = "auto",
+        polish_gap: float = 1e-6,
         fallback: str | Sequence[str] | None = None,
         **solver_options: object,
     ) -> None:
@@ -209,7 +222,10 @@ class QPSolver:
         self.check_duality_gap = bool(check_duality_gap)
         self.feasibility_tol = check_positive(feasibility_tol, "feasibility_tol")
         self.eps_infeasible = check_positive(eps_infeasible, "eps_infeasible")
-        self.polish = bool(polish)
+        if polish not in (True, False, "auto"):
+            raise ConfigurationError(f'polish: expected True, False or "auto", got {polish!r}')
+        self.polish: bool | str = polish
+        self.polish_gap = check_positive(polish_gap, "polish_gap")
         self.solver_options = dict(solver_options)
         self._workspaces: dict[tuple[int, int, int], tuple[object, np.ndarray | None]] = {}
         if solver == "proxsuite":
@@ -348,7 +364,11 @@ class QPSolver:
         status = PROXSUITE_STATUS.get(info.status.name, "error")
         z = np.array(ws.results.x, dtype=float)
         polished = False
-        if status == "solved" and self.polish and n_eq == 0:
+        if (
+            status == "solved"
+            and n_eq == 0
+            and (self.polish is True or (self.polish and abs(info.duality_gap) > self.polish_gap))
+        ):
             lam = np.asarray(ws.results.z, dtype=float)
             zp = polish(qp, lam[:n_in], lam[n_in:])
             if zp is None:

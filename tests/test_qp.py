@@ -335,9 +335,31 @@ def test_polished_answers_agree_with_exact_solvers_to_round_off():
     for seed in range(6):
         data, kw = mpc_problem(seed, soft=bool(seed % 2))
         qp = build(data, kw, penalty=1e5)
-        res = QPSolver().solve(qp)
+        res = QPSolver(polish=True).solve(qp)
         assert res.success and res.polished and res.solver == "proxsuite"
         np.testing.assert_allclose(res.z, QPSolver("daqp").solve(qp).z, atol=1e-9)
+
+
+def test_auto_polish_uses_proxqp_answers_with_a_tiny_gap_and_polishes_the_others():
+    """polish="auto": an answer with |gap| <= polish_gap is ProxQP's own (close to the exact
+    one); polish_gap small enough polishes every answer, exactly as polish=True."""
+    used_raw = 0
+    for seed in range(8):
+        data, kw = mpc_problem(seed, soft=bool(seed % 2), Nc=5 if seed % 3 else 8)
+        qp = build(data, kw, penalty=1e5)
+        ref = QPSolver("daqp").solve(qp).z
+        auto = QPSolver().solve(qp)
+        assert auto.success and auto.solver == "proxsuite"
+        np.testing.assert_allclose(auto.z, ref, atol=1e-7)
+        used_raw += not auto.polished
+        always = QPSolver(polish_gap=1e-300).solve(qp)
+        assert always.polished
+        np.testing.assert_allclose(always.z, ref, atol=1e-9)
+    assert used_raw >= 1  # the shortcut is exercised
+    with pytest.raises(ConfigurationError, match="polish"):
+        QPSolver(polish="yes")
+    with pytest.raises(ConfigurationError, match="polish_gap"):
+        QPSolver(polish_gap=0.0)
 
 
 def test_fallback_answers_when_proxqp_stops():
@@ -440,7 +462,8 @@ def test_exact_penalty_loop_qps_agree_with_daqp():
     captured QP must be solved, with the applied move equal to DAQP's."""
     log = closed_loop_qps("literal", 20, 45.0)
     assert sum(res.slack > 1e-6 for _, res in log) >= 10  # the hard regime is exercised
-    assert sum(res.polished for _, res in log) >= 100  # and most answers are ProxQP's
+    assert sum(res.solver == "proxsuite" for _, res in log) >= 100  # most answers are ProxQP's
+    assert sum(res.polished for _, res in log) >= 10  # and the polishing step is exercised
     check_moves_against_daqp(log)
 
 
