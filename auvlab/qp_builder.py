@@ -7,7 +7,11 @@
 The Table 2 limits as plain (unscaled) matrices, for teaching and checking, are
 :func:`rate_bounds_per_step` (box bounds on ΔU), :func:`input_constraints` (absolute input bounds
 through the cumulative sum and u_{−1}) and :func:`state_constraints` (state bounds as rows of the
-prediction): the builder's rows are these, scaled (``tests/test_constraints_public.py``).
+prediction). Each row family is coded once, in the private helpers ``_input_rows``,
+``_state_rows`` and ``_rate_box``: the public functions evaluate them unscaled, the builder
+precomputes them once in scaled variables (and relaxes the input bounds when u_{−1} lies outside
+them, its only addition), so its rows are the public ones, scaled
+(``tests/test_constraints_public.py``).
 
 Variables are scaled, ``z_du = ΔU / scale``: by default the scale is the per-step rate limit of
 each input, so every scaled move lies in [−1, 1] (raw RPM-and-radian variables gave ProxQP wrong
@@ -17,6 +21,7 @@ each input, so every scaled move lies in [−1, 1] (raw RPM-and-radian variables
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -78,7 +83,10 @@ class CondensedQPBuilder:
     ``P_qp = 2 D (Sᵀ Q̄ S + R̄) D``, ``q_qp = 2 D Sᵀ Q̄ (X_free − r)``.
 
     The absolute input bounds apply to ``u_j = u_{−1} + Σ_{i≤j} Δu_i`` for j = 0 … Nc−1; beyond
-    Nc the input is held, so the row of step Nc−1 covers the rest of the horizon.
+    Nc the input is held, so the row of step Nc−1 covers the rest of the horizon. These rows,
+    the state rows and the rate box are those of :func:`input_constraints`,
+    :func:`state_constraints` and :func:`rate_bounds_per_step` (the same private helpers), in the
+    scaled variables; the input and slack parts of ``G`` are computed once, at construction.
 
     If ``u_{−1}`` lies outside ``[u_min, u_max]`` (e.g. after the bounds were changed), the
     bound it violates is replaced, step by step, by "move toward the bound at the maximum rate":
@@ -145,11 +153,7 @@ class CondensedQPBuilder:
                     f"got {name}[{i}] = {val:g}"
                 )
 
-        idx = np.asarray(state_index, dtype=int).reshape(-1)
-        if np.any((idx < 0) | (idx >= nx)):
-            raise ConfigurationError(f"state_index: expected indices in [0, {nx}), got {idx}")
-        if np.unique(idx).size != idx.size:
-            raise ConfigurationError(f"state_index: expected distinct indices, got {idx}")
+        idx = _state_index(state_index, nx)
         nb = idx.size
         self.state_index = idx
         self.x_min = bound_vector(x_min, "x_min", nb, -np.inf)
@@ -197,37 +201,39 @@ class CondensedQPBuilder:
             | np.any(self.P != 0, axis=1)
         )
         self._w_idx = support
+        self._w_rows = _stacked_rows(support, Np, nx)
         self._Qw = self.Q[np.ix_(support, support)]
         self._Pw = self.P[np.ix_(support, support)]
         self._diag = _is_diag(self._Qw) and _is_diag(self._Pw)
-        self._Rbar_diag = np.tile(np.diag(self.R), Nc) if _is_diag(self.R) else None
-        self._Rbar = np.kron(np.eye(Nc), self.R)
-        # Input-bound rows: u_j - u_{-1} = (L D z)_j, one row per finite bound.
-        L = np.kron(np.tril(np.ones((Nc, Nc))), np.eye(nu)) * self.scale[None, :]
-        up_rows = np.flatnonzero(np.tile(np.isfinite(self.u_max), Nc))
-        lo_rows = np.flatnonzero(np.tile(np.isfinite(self.u_min), Nc))
-        self._u_up_rows, self._u_lo_rows = up_rows, lo_rows
-        self._G_u = np.vstack([L[up_rows], -L[lo_rows]])
-        # State-bound rows (time-major over steps 1..Np, then bounded state).
-        up_b = np.tile(np.isfinite(self.x_max), Np)
-        lo_b = np.tile(np.isfinite(self.x_min), Np)
-        self._x_up_sel, self._x_lo_sel = np.flatnonzero(up_b), np.flatnonzero(lo_b)
-        self._x_rows = (np.arange(Np)[:, None] * nx + idx[None, :]).reshape(-1)
-        self._x_max_st = np.tile(self.x_max, Np)[self._x_up_sel]
-        self._x_min_st = np.tile(self.x_min, Np)[self._x_lo_sel]
-        sig = np.tile(self.slack_scale, Np)
-        self._sig_up, self._sig_lo = sig[self._x_up_sel], sig[self._x_lo_sel]
-        lb = np.concatenate([np.tile(self.du_min, Nc) / self.scale, np.zeros(self.n_slack)])
-        ub = np.concatenate([np.tile(self.du_max, Nc) / self.scale, np.full(self.n_slack, np.inf)])
-        self._lb, self._ub = lb, ub
+        self._W = _stage_weights(self._Qw, self._Pw, Np).reshape(-1) if self._diag else None
+        if _is_diag(self.R):  # D R̄ D, added to the diagonal of Sᵀ Q̄ S only
+            self._R_diag = np.tile(np.diag(self.R), Nc) * self.scale**2
+            self._R_full = None
+        else:
+            self._R_diag = None
+            self._R_full = self.scale[:, None] * np.kron(np.eye(Nc), self.R) * self.scale[None, :]
+        # Table 2 rows, from the helpers behind the public functions, in scaled variables:
+        # input rows (L D z)_j <= u_max − u_{−1}, then state rows (S D z)_r <= x_max − X_free,r
+        # (lower bounds negated), and the box of the per-step rate limits.
+        self._u_rows, G_u = _input_rows(self.u_min, self.u_max, Nc, self.scale)
+        self._x_rows = _state_rows(Np, nx, idx, self.x_min, self.x_max)
+        self._m_u = self._u_rows.src.size
+        rows = _Rows.stack(self._u_rows, self._x_rows, offset=nu)  # source [u_{−1}; X_free]
+        self._rows = rows
+        m = rows.src.size
+        # G's rows that do not depend on the sample (the input rows, the slack column), once;
+        # the state rows S[r] · (±scale) are filled in per sample.
+        self._G0 = np.zeros((m, self.n))
+        self._G0[: self._m_u, : self.n_du] = G_u
+        if self.n_slack:
+            sig = np.tile(self.slack_scale, Np)[self._x_rows.pos]
+            self._G0[self._m_u :, self.n_du] = -sig
+        self._x_coef = self._x_rows.sign[:, None] * self.scale[None, :]
+        du_lo, du_hi = _rate_box(self.du_min, self.du_max, Nc)
+        self._lb = np.concatenate([du_lo / self.scale, np.zeros(self.n_slack)])
+        self._ub = np.concatenate([du_hi / self.scale, np.full(self.n_slack, np.inf)])
         self._j1 = np.repeat(np.arange(1, Nc + 1), nu).astype(float)
         self._u_max_st, self._u_min_st = np.tile(self.u_max, Nc), np.tile(self.u_min, Nc)
-        self._W = _stage_weights(self._Qw, self._Pw, Np) if self._diag else None
-        self._G_u_ext = (
-            np.hstack([self._G_u, np.zeros((self._G_u.shape[0], 1))]) if self.n_slack else self._G_u
-        )
-        sig = np.concatenate([self._sig_up, self._sig_lo])
-        self._G_slack_col = -sig[:, None]
 
     def first_move_bounds(self, u_prev: object) -> tuple[np.ndarray, np.ndarray]:
         """Bounds (lo, hi) (nu,) on the first move Δu_0 from ``u_prev``: rate and input limits.
@@ -249,17 +255,27 @@ class CondensedQPBuilder:
 
     # ------------------------------------------------------------------------------------------
     def _first_move_bounds(self, up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        hi, lo = self._input_bounds(up)
-        return np.maximum(lo[: self.nu], self.du_min), np.minimum(hi[: self.nu], self.du_max)
+        relaxed = self._relaxed_input_bounds(up)
+        if relaxed is None:
+            hi, lo = self.u_max - up, self.u_min - up
+        else:
+            hi, lo = relaxed[0][: self.nu] - up, relaxed[1][: self.nu] - up
+        return np.maximum(lo, self.du_min), np.minimum(hi, self.du_max)
 
-    def _input_bounds(self, u_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per-step (Nc·nu,) upper/lower bounds on u_j − u_{−1}, relaxed when u_prev is outside."""
-        Nc = self.Nc
+    def _relaxed_input_bounds(self, u_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Per-step (Nc·nu,) absolute bounds (hi, lo) on u_j when u_prev is outside, else None.
+
+        The one place of the relaxation of the class Notes: for an input above ``u_max``, the
+        upper bound of step j becomes ``max(u_max, u_{−1} + (j+1)·du_min)`` (below ``u_min``,
+        symmetrically ``min(u_min, u_{−1} + (j+1)·du_max)``); the other bounds are unchanged.
+        Raises InfeasibleError when the rate limit toward the violated bound is zero.
+        """
         above = u_prev > self.u_max
         below = u_prev < self.u_min
-        if not np.any(above | below):  # the usual case: no per-step tiling needed
-            return self._u_max_st - np.tile(u_prev, Nc), self._u_min_st - np.tile(u_prev, Nc)
-        for i in np.flatnonzero(above | below):
+        outside = above | below
+        if not outside.any():  # the usual case
+            return None
+        for i in np.flatnonzero(outside):
             toward = self.du_min[i] if above[i] else self.du_max[i]
             if toward == 0:
                 side = "u_max" if above[i] else "u_min"
@@ -268,11 +284,12 @@ class CondensedQPBuilder:
                     f"{self.u_max[i]:g}] and its rate limit toward {side} is 0, so no move "
                     "can recover"
                 )
+        Nc = self.Nc
         up_prev = np.tile(u_prev, Nc)
         reach = up_prev + self._j1 * np.tile(np.where(above, self.du_min, self.du_max), Nc)
         hi = np.where(np.tile(above, Nc), np.maximum(self._u_max_st, reach), self._u_max_st)
         lo = np.where(np.tile(below, Nc), np.minimum(self._u_min_st, reach), self._u_min_st)
-        return hi - up_prev, lo - up_prev
+        return hi, lo
 
     def build(
         self,
@@ -319,82 +336,184 @@ class CondensedQPBuilder:
         Pm: np.ndarray | None = None,
     ) -> CondensedQP:
         """:meth:`build` on arrays already validated (the controllers' per-sample path)."""
-        Np, Nc, nx, nu = self.Np, self.Nc, self.nx, self.nu
-        w, Qw = self._w_idx, self._Qw
+        Np, nx = self.Np, self.nx
+        n, ndu, scale = self.n, self.n_du, self.scale
         if Pm is None:
-            Pw, diag, W = self._Pw, self._diag, self._W
+            w_rows, Qw, Pw, diag, W = self._w_rows, self._Qw, self._Pw, self._diag, self._W
         else:
+            w = self._w_idx
             p_support = np.flatnonzero(np.any(Pm != 0, axis=0) | np.any(Pm != 0, axis=1))
+            Qw = self._Qw
             if not np.all(np.isin(p_support, w)):
                 # A terminal weight on more states than Q (e.g. a DARE solution).
                 w = np.union1d(w, p_support)
                 Qw = self.Q[np.ix_(w, w)]
+            w_rows = _stacked_rows(w, Np, nx)
             Pw = Pm[np.ix_(w, w)]
             diag = _is_diag(Qw) and _is_diag(Pw)
-            W = _stage_weights(Qw, Pw, Np) if diag else None
+            W = _stage_weights(Qw, Pw, Np).reshape(-1) if diag else None
 
-        k = w.size
-        S3 = S.reshape(Np, nx, Nc * nu)
-        Sw = S3[:, w, :] * self.scale[None, None, :]  # (Np, k, n_du), scaled columns
-        E = (Xf - ref).reshape(Np, nx)[:, w]  # (Np, k)
+        # Weighted rows only, time-major (step, then weighted state); scaled columns.
+        Sf = S[w_rows] * scale  # (Np·k, n_du)
+        E = (Xf - ref)[w_rows]  # (Np·k,)
         if diag:
-            WS = Sw * W[:, :, None]
+            WS = Sf * W[:, None]
             WE = E * W
         else:
-            WS = np.empty_like(Sw)
-            WS[:-1] = np.einsum("ij,tjm->tim", Qw, Sw[:-1])
-            WS[-1] = Pw @ Sw[-1]
-            WE = np.empty_like(E)
-            WE[:-1] = E[:-1] @ Qw.T
-            WE[-1] = Pw @ E[-1]
-        Sf = Sw.reshape(Np * k, -1)
-        Huu = Sf.T @ WS.reshape(Np * k, -1)
-        if self._Rbar_diag is not None:
-            Huu[np.diag_indices_from(Huu)] += self._Rbar_diag * self.scale**2
+            k = w_rows.size // Np
+            Sw, E2 = Sf.reshape(Np, k, ndu), E.reshape(Np, k)
+            WS3 = np.empty_like(Sw)
+            WS3[:-1] = np.einsum("ij,tjm->tim", Qw, Sw[:-1])
+            WS3[-1] = Pw @ Sw[-1]
+            WE2 = np.empty_like(E2)
+            WE2[:-1] = E2[:-1] @ Qw.T
+            WE2[-1] = Pw @ E2[-1]
+            WS, WE = WS3.reshape(Np * k, ndu), WE2.reshape(-1)
+        Huu = Sf.T @ WS
+        if self._R_diag is not None:
+            Huu.reshape(-1)[:: ndu + 1] += self._R_diag
         else:
-            Huu += self.scale[:, None] * self._Rbar * self.scale[None, :]
-        gu = Sf.T @ WE.reshape(-1)
-        const = float(E.reshape(-1) @ WE.reshape(-1))
+            Huu += self._R_full
+        gu = Sf.T @ WE
+        const = float(E @ WE)
 
-        n, ndu = self.n, self.n_du
-        Hqp = np.zeros((n, n))
-        Hqp[:ndu, :ndu] = 2.0 * Huu
-        Hqp[:ndu, :ndu] = 0.5 * (Hqp[:ndu, :ndu] + Hqp[:ndu, :ndu].T)
-        gqp = np.zeros(n)
-        gqp[:ndu] = 2.0 * gu
+        # P_qp = 2·Huu symmetrized: (2 Huu + (2 Huu)ᵀ) / 2 = Huu + Huuᵀ exactly.
         if self.n_slack:
+            Hqp = np.zeros((n, n))
+            np.add(Huu, Huu.T, out=Hqp[:ndu, :ndu])
             Hqp[ndu, ndu] = self.slack_quadratic
+            gqp = np.empty(n)
+            np.multiply(gu, 2.0, out=gqp[:ndu])
             gqp[ndu] = self.penalty
+        else:
+            Hqp = Huu + Huu.T
+            gqp = 2.0 * gu
 
-        # Inequalities.
-        hi, lo = self._input_bounds(up)
-        h_u = np.concatenate([hi[self._u_up_rows], -lo[self._u_lo_rows]])
-        Sx = S[self._x_rows] * self.scale[None, :]  # (Np*nb, n_du)
-        Xb = Xf[self._x_rows]
-        G_x_up = Sx[self._x_up_sel]
-        G_x_lo = -Sx[self._x_lo_sel]
-        h_x = np.concatenate(
-            [self._x_max_st - Xb[self._x_up_sel], -(self._x_min_st - Xb[self._x_lo_sel])]
-        )
-        G_x = np.vstack([G_x_up, G_x_lo])
-        if self.n_slack:
-            G_x = np.hstack([G_x, self._G_slack_col])
-        G = np.vstack([self._G_u_ext, G_x])
-        h = np.concatenate([h_u, h_x])
+        # Inequalities: the input rows (constant), then the state rows of this sample.
+        rows = self._rows
+        G: np.ndarray | None = None
+        h: np.ndarray | None = None
+        if rows.src.size:
+            G = self._G0.copy()
+            if self._x_rows.src.size:
+                self._x_rows.lhs(S, self._x_coef, out=G[self._m_u :, :ndu])
+            relaxed = self._relaxed_input_bounds(up)
+            bound = None
+            if relaxed is not None:
+                bound = np.concatenate([self._u_rows.bounds_of(*relaxed), self._x_rows.bound])
+            h = rows.rhs(np.concatenate([up, Xf]), bound)
         return CondensedQP(
             P=Hqp,
             q=gqp,
-            G=G if G.shape[0] else None,
-            h=h if G.shape[0] else None,
+            G=G,
+            h=h,
             A=None,
             b=None,
             lb=self._lb.copy(),
             ub=self._ub.copy(),
             n_du=ndu,
             n_slack=self.n_slack,
-            scale=self.scale.copy(),
+            scale=scale.copy(),
             constant=const,
         )
+
+
+# ---------------------------------------------------------------------------------------------
+# Table 2 rows: one coding, used by the public functions below and by CondensedQPBuilder
+
+
+class _Rows(NamedTuple):
+    """One-sided bound rows ``sign · (row of the prediction) <= sign · (bound − source[src])``.
+
+    Upper-bound rows (``sign = +1``) first, then lower-bound rows (``sign = −1``), each in the
+    order of the stacked per-step bound vectors, one row per finite bound.
+    """
+
+    pos: np.ndarray
+    """(m,) int: position of each row's bound in the stacked per-step bound vector."""
+    src: np.ndarray
+    """(m,) int: the entry of the source vector (u_{−1}, or X_free) the row bounds."""
+    sign: np.ndarray
+    """(m,) float: +1 for an upper bound, −1 for a lower bound."""
+    bound: np.ndarray
+    """(m,) float: the bound of each row (upper or lower value, as given)."""
+
+    @classmethod
+    def of(cls, lo_st: np.ndarray, hi_st: np.ndarray, src_st: np.ndarray) -> _Rows:
+        """Rows of the finite entries of the stacked bounds (lo_st, hi_st) on ``source[src_st]``."""
+        up, dn = np.flatnonzero(np.isfinite(hi_st)), np.flatnonzero(np.isfinite(lo_st))
+        pos = np.concatenate([up, dn])
+        sign = np.concatenate([np.ones(up.size), -np.ones(dn.size)])
+        return cls(pos, src_st[pos], sign, np.concatenate([hi_st[up], lo_st[dn]]))
+
+    @classmethod
+    def stack(cls, first: _Rows, second: _Rows, offset: int) -> _Rows:
+        """``first``'s rows then ``second``'s, on the source ``[source_1; source_2]`` where
+        ``source_1`` has ``offset`` entries (``pos`` is then only meaningful per part)."""
+        return cls(
+            np.concatenate([first.pos, second.pos]),
+            np.concatenate([first.src, second.src + offset]),
+            np.concatenate([first.sign, second.sign]),
+            np.concatenate([first.bound, second.bound]),
+        )
+
+    def bounds_of(self, hi_st: np.ndarray, lo_st: np.ndarray) -> np.ndarray:
+        """The rows' bounds taken from other stacked bounds (the builder's relaxed ones)."""
+        return np.where(self.sign > 0, hi_st[self.pos], lo_st[self.pos])
+
+    def rhs(self, source: np.ndarray, bound: np.ndarray | None = None) -> np.ndarray:
+        """``h = sign · (bound − source[src])``: ``x_max − x`` and ``−(x_min − x)``."""
+        return self.sign * ((self.bound if bound is None else bound) - source[self.src])
+
+    def lhs(
+        self, M: np.ndarray, coef: np.ndarray | None = None, out: np.ndarray | None = None
+    ) -> np.ndarray:
+        """``G = M[src] · coef``, by default ``coef = sign`` (the rows of M, lower ones negated);
+        the builder passes ``sign ⊗ scale`` for scaled columns."""
+        return np.multiply(M[self.src], self.sign[:, None] if coef is None else coef, out=out)
+
+
+def _stacked_rows(index: np.ndarray, Np: int, nx: int) -> np.ndarray:
+    """Rows of the states ``index`` at steps 1 … Np in a time-major (Np·nx,) prediction."""
+    return (np.arange(Np)[:, None] * nx + index[None, :]).reshape(-1)
+
+
+def _input_rows(
+    u_min: np.ndarray, u_max: np.ndarray, Nc: int, col_scale: np.ndarray | None = None
+) -> tuple[_Rows, np.ndarray]:
+    """The absolute input-bound rows over Nc moves and their constant matrix G (m, Nc·nu).
+
+    Row of step j, input i: ``±(L ΔU)_{j,i} <= ±(bound_i − u_{−1},i)`` with the cumulative-sum
+    matrix ``L = tril(1_{Nc×Nc}) ⊗ I_nu``, columns multiplied by ``col_scale`` (the builder's
+    variable scaling) when given.
+    """
+    nu = u_min.size
+    rows = _Rows.of(np.tile(u_min, Nc), np.tile(u_max, Nc), np.tile(np.arange(nu), Nc))
+    L = np.kron(np.tril(np.ones((Nc, Nc))), np.eye(nu))
+    if col_scale is not None:
+        L = L * col_scale[None, :]
+    G = L[rows.pos] * rows.sign[:, None] + 0.0  # + 0.0: no -0.0 entries
+    return rows, G
+
+
+def _state_rows(Np: int, nx: int, index: np.ndarray, x_min: np.ndarray, x_max: np.ndarray) -> _Rows:
+    """The rows of bounds on the states ``index`` at steps 1 … Np of a time-major prediction."""
+    return _Rows.of(np.tile(x_min, Np), np.tile(x_max, Np), _stacked_rows(index, Np, nx))
+
+
+def _rate_box(du_min: np.ndarray, du_max: np.ndarray, Nc: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-step move bounds repeated over the Nc moves (time-major)."""
+    return np.tile(du_min, Nc), np.tile(du_max, Nc)
+
+
+def _state_index(state_index: Sequence[int], nx: int) -> np.ndarray:
+    """The bounded states as distinct indices in [0, nx), (nb,) int."""
+    idx = np.asarray(state_index, dtype=int).reshape(-1)
+    if np.any((idx < 0) | (idx >= nx)) or np.unique(idx).size != idx.size:
+        raise ConfigurationError(
+            f"state_index: expected distinct indices in [0, {nx}), got {idx.tolist()}"
+        )
+    return idx
 
 
 # ---------------------------------------------------------------------------------------------
@@ -450,8 +569,8 @@ def rate_bounds_per_step(rate_per_s: object, dt: float, Nc: int) -> tuple[np.nda
         raise ConfigurationError(
             f"rate_per_s: expected limits >= 0 (magnitudes), got {rate[i]:g} at index {i}"
         )
-    step = np.tile(rate * check_positive(dt, "dt"), check_int(Nc, "Nc", minimum=1))
-    return -step, step
+    step = rate * check_positive(dt, "dt")
+    return _rate_box(-step, step, check_int(Nc, "Nc", minimum=1))
 
 
 def input_constraints(
@@ -487,9 +606,10 @@ def input_constraints(
     -----
     Ghenaati & Aghaei (2016), Table 2, through eq. (14): u_j = u_{−1} + Σ_{m≤j} Δu_m =
     u_{−1} + (L ΔU)_j with the cumulative-sum matrix L = tril(1_{Nc×Nc}) ⊗ I_nu. After Nc the input
-    is held, so the rows of step Nc−1 also cover the rest of the prediction horizon. These are the
-    rows :class:`~auvlab.qp.CondensedQPBuilder` builds (there in scaled variables, and relaxed
-    when u_{−1} lies outside the bounds; with u_{−1} outside, these rows exclude ΔU = 0).
+    is held, so the rows of step Nc−1 also cover the rest of the prediction horizon. The same
+    helper gives the rows of :class:`~auvlab.qp.CondensedQPBuilder` (there in scaled variables,
+    and relaxed when u_{−1} lies outside the bounds; with u_{−1} outside, these rows exclude
+    ΔU = 0).
 
     Examples
     --------
@@ -503,12 +623,8 @@ def input_constraints(
     hi = _bound(u_max, "u_max", nu)
     check_order(lo, hi, "u_min", "u_max")
     Nc = check_int(Nc, "Nc", minimum=1)
-    L = np.kron(np.tril(np.ones((Nc, Nc))), np.eye(nu))
-    rows_hi = np.tile(np.isfinite(hi), Nc)
-    rows_lo = np.tile(np.isfinite(lo), Nc)
-    G = np.vstack([L[rows_hi], 0.0 - L[rows_lo]])  # 0.0 - L: no -0.0 entries
-    h = np.concatenate([np.tile(hi - up, Nc)[rows_hi], -np.tile(lo - up, Nc)[rows_lo]])
-    return G, h
+    rows, G = _input_rows(lo, hi, Nc)
+    return G, rows.rhs(up)
 
 
 def state_constraints(
@@ -554,8 +670,8 @@ def state_constraints(
     Notes
     -----
     Ghenaati & Aghaei (2016), Table 2 (pitch within ±30°, depth "interaction" 11 m) applied to the
-    predicted states of eq. (14). These are the hard rows of
-    :class:`~auvlab.qp.CondensedQPBuilder` (unscaled, without the slack column of soft bounds).
+    predicted states of eq. (14). The same helper gives the state rows of
+    :class:`~auvlab.qp.CondensedQPBuilder` (there scaled, with the slack column of soft bounds).
 
     Examples
     --------
@@ -572,21 +688,12 @@ def state_constraints(
         )
     Np = Xf.size // nx
     Sm = as_matrix(S, "S", (Np * nx, None))
-    idx = np.asarray(state_index, dtype=int).reshape(-1)
-    if np.any((idx < 0) | (idx >= nx)) or np.unique(idx).size != idx.size:
-        raise ConfigurationError(
-            f"state_index: expected distinct indices in [0, {nx}), got {idx.tolist()}"
-        )
+    idx = _state_index(state_index, nx)
     lo = _bound(x_min, "x_min", idx.size)
     hi = _bound(x_max, "x_max", idx.size)
     check_order(lo, hi, "x_min", "x_max")
-    rows = (np.arange(Np)[:, None] * nx + idx[None, :]).reshape(-1)
-    hi_t, lo_t = np.tile(hi, Np), np.tile(lo, Np)
-    up, dn = np.isfinite(hi_t), np.isfinite(lo_t)
-    S_r, X_r = Sm[rows], Xf[rows]
-    G = np.vstack([S_r[up], -S_r[dn]])
-    h = np.concatenate([hi_t[up] - X_r[up], -(lo_t[dn] - X_r[dn])])
-    return G, h
+    rows = _state_rows(Np, nx, idx, lo, hi)
+    return rows.lhs(Sm), rows.rhs(Xf)
 
 
 def _is_diag(mat: np.ndarray) -> bool:

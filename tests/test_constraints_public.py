@@ -158,3 +158,144 @@ def test_the_public_rows_are_the_builders_rows(Nc):
     np.testing.assert_allclose(qp.h, np.concatenate([hu, hx]), rtol=1e-14, atol=1e-14)
     np.testing.assert_allclose(qp.lb, lb, rtol=1e-15)
     np.testing.assert_allclose(qp.ub, ub, rtol=1e-15)
+
+
+def _rows_by_loops(u_prev, u_min, u_max, Nc, X_free, S, nx, idx, x_min, x_max):
+    """Reference rows written out entry by entry (no shared code with auvlab): the input rows
+    u_(-1) + sum_{m<=j} du_m within bounds, then the state rows of X_free + S dU."""
+    nu = len(u_prev)
+    n = Nc * nu
+    G, h = [], []
+    for side in ("hi", "lo"):
+        for j in range(Nc):
+            for i in range(nu):
+                bound = u_max[i] if side == "hi" else u_min[i]
+                if not np.isfinite(bound):
+                    continue
+                row = np.zeros(n)
+                for m in range(j + 1):
+                    row[m * nu + i] = 1.0
+                sgn = 1.0 if side == "hi" else -1.0
+                G.append(sgn * row)
+                h.append(sgn * (bound - u_prev[i]))
+    Np = len(X_free) // nx
+    for side in ("hi", "lo"):
+        for t in range(Np):
+            for b, s in enumerate(idx):
+                bound = x_max[b] if side == "hi" else x_min[b]
+                if not np.isfinite(bound):
+                    continue
+                sgn = 1.0 if side == "hi" else -1.0
+                G.append(sgn * np.asarray(S)[t * nx + s])
+                h.append(sgn * (bound - X_free[t * nx + s]))
+    return np.array(G).reshape(-1, n), np.array(h)
+
+
+CONFIGS = {
+    "hard, two-sided": dict(
+        u_min=[-1.0, -2.0], u_max=[1.0, 2.0], idx=[2, 0], x_min=[-1.5, -1.0], x_max=[1.5, 1.0]
+    ),
+    "hard, one-sided": dict(
+        u_min=[-1.0, -np.inf], u_max=[np.inf, 2.0], idx=[3], x_min=[-np.inf], x_max=[1.0]
+    ),
+    "soft, one-sided": dict(
+        u_min=[0.0, -0.5],
+        u_max=[1.8, 0.5],
+        idx=[1, 3],
+        x_min=[-0.5, -np.inf],
+        x_max=[np.inf, 1.1],
+        soft=True,
+        slack_scale=[0.5, 2.0],
+    ),
+    "infinite bounds only": dict(
+        u_min=[-np.inf, -np.inf], u_max=[np.inf, np.inf], idx=[0], x_min=[-np.inf], x_max=[np.inf]
+    ),
+}
+
+
+@pytest.mark.parametrize("name", list(CONFIGS))
+@pytest.mark.parametrize("Nc", [1, 4])
+def test_builder_rows_are_the_public_rows_scaled(name, Nc):
+    """For hard, soft, one-sided and infinite-bound configurations (u_(-1) inside its bounds),
+    the builder's G, h, lb, ub are the rows written out by loops, in the scaled variables
+    z = dU / scale (plus the slack column -sigma of soft state rows), and so are the public
+    functions' rows unscaled."""
+    cfg = dict(CONFIGS[name])
+    idx, soft, sig = cfg.pop("idx"), cfg.pop("soft", False), cfg.pop("slack_scale", None)
+    rng = np.random.default_rng(Nc + len(name))
+    Np, nx, nu, dt = 5, 4, 2, 0.25
+    X_free, S = rng.normal(size=Np * nx), rng.normal(size=(Np * nx, Nc * nu))
+    u_prev = np.array([0.3, -0.2])
+    rate = np.array([40.0, 0.07])
+    builder = auv.CondensedQPBuilder(
+        Np,
+        Nc,
+        np.ones(nx),
+        np.ones(nu),
+        du_min=-rate * dt,
+        du_max=rate * dt,
+        state_index=idx,
+        soft=soft,
+        slack_scale=sig,
+        **cfg,
+    )
+    qp = builder.build(X_free, S, np.zeros(nx), u_prev)
+    G_ref, h_ref = _rows_by_loops(u_prev, cfg["u_min"], cfg["u_max"], Nc, X_free, S, nx, idx,
+                                  cfg["x_min"], cfg["x_max"])  # fmt: skip
+    Gu, hu = auv.input_constraints(u_prev, cfg["u_min"], cfg["u_max"], Nc)
+    Gx, hx = auv.state_constraints(X_free, S, nx, idx, cfg["x_min"], cfg["x_max"])
+    np.testing.assert_allclose(np.vstack([Gu, Gx]), G_ref, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(np.concatenate([hu, hx]), h_ref, rtol=1e-15, atol=0)
+    scale = np.tile(rate * dt, Nc)  # the default "rate" scaling
+    np.testing.assert_allclose(qp.scale, scale, rtol=1e-15)
+    m = G_ref.shape[0]
+    if m == 0:
+        assert qp.G is None and qp.h is None
+    else:
+        np.testing.assert_allclose(qp.G[:, : qp.n_du], G_ref * scale, rtol=1e-14, atol=1e-14)
+        np.testing.assert_allclose(qp.h, h_ref, rtol=1e-14, atol=1e-14)
+    assert qp.n_slack == (1 if soft else 0)
+    if soft:
+        m_u = Gu.shape[0]
+        np.testing.assert_array_equal(qp.G[:m_u, -1], 0.0)
+        sig_rows = [sig[b] for side, bnd in (("hi", cfg["x_max"]), ("lo", cfg["x_min"]))
+                    for _ in range(Np) for b in range(len(idx)) if np.isfinite(bnd[b])]  # fmt: skip
+        np.testing.assert_array_equal(qp.G[m_u:, -1], -np.array(sig_rows))
+    lb, ub = auv.rate_bounds_per_step(rate, dt, Nc)
+    np.testing.assert_allclose(qp.lb[: qp.n_du] * scale, lb, rtol=1e-15)
+    np.testing.assert_allclose(qp.ub[: qp.n_du] * scale, ub, rtol=1e-15)
+
+
+def test_builder_relaxes_only_the_violated_input_bound():
+    """u_(-1) above u_max: the builder's upper rows of that input become
+    u_j <= max(u_max, u_(-1) + (j+1) du_min) (class Notes); every other row is the public one."""
+    Np, Nc, nx = 5, 4, 2
+    u_prev, u_min, u_max = np.array([2.5, 0.0]), np.array([0.0, -1.0]), np.array([2.0, 1.0])
+    du = np.array([0.2, 0.5])
+    rng = np.random.default_rng(11)
+    X_free, S = rng.normal(size=Np * nx), rng.normal(size=(Np * nx, Nc * 2))
+    b = auv.CondensedQPBuilder(
+        Np, Nc, np.ones(nx), np.ones(2), u_min=u_min, u_max=u_max, du_min=-du, du_max=du,
+        scale="none",
+    )  # fmt: skip
+    qp = b.build(X_free, S, np.zeros(nx), u_prev)
+    G, h = auv.input_constraints(u_prev, u_min, u_max, Nc)
+    np.testing.assert_array_equal(qp.G, G)
+    # upper rows: (step 0, in 0), (0, 1), (1, 0), ...; input 0 is 0.5 above its bound.
+    relaxed = [max(2.0, 2.5 - (j + 1) * 0.2) - 2.5 for j in range(Nc)]
+    np.testing.assert_allclose(qp.h[0:8:2], relaxed, rtol=1e-15)
+    np.testing.assert_allclose(h[0:8:2], -0.5, rtol=1e-15)  # public rows: not relaxed
+    np.testing.assert_array_equal(qp.h[1:8:2], h[1:8:2])
+    np.testing.assert_array_equal(qp.h[8:], h[8:])
+    lo, hi = b.first_move_bounds(u_prev)
+    np.testing.assert_allclose(hi, [-0.2, 0.5], rtol=1e-15)
+    np.testing.assert_allclose(lo, [-0.2, -0.5], rtol=1e-15)
+
+
+def test_builder_and_public_reject_bad_state_index_alike():
+    for bad in ([2, 2], [5]):
+        with pytest.raises(ConfigurationError, match="state_index"):
+            auv.CondensedQPBuilder(2, 1, np.ones(3), [1.0], state_index=bad)
+        with pytest.raises(ConfigurationError, match="state_index"):
+            auv.state_constraints(np.zeros(6), np.zeros((6, 1)), 3, bad, [0.0] * len(bad),
+                                  [1.0] * len(bad))  # fmt: skip
