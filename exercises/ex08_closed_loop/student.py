@@ -77,7 +77,17 @@ def planned_inputs(delta_u, u_prev):
 
 
 def simulate_closed_loop(
-    controller, x0, u0, t_final, *, substeps=5, progress=False, label="", stop_on_nonfinite=True
+    controller,
+    x0,
+    u0,
+    t_final,
+    *,
+    substeps=5,
+    progress=False,
+    label="",
+    stop_on_nonfinite=True,
+    current=None,
+    plant=None,
 ):
     """Run ``controller`` against the nonlinear plant from ``(x0, u0)`` for ``t_final`` seconds.
 
@@ -107,6 +117,10 @@ def simulate_closed_loop(
     stop_on_nonfinite : bool
         If True, raise ``NonFiniteError`` as soon as a state is not finite; if False, stop the
         loop there and leave the rest of ``x`` and ``u`` as NaN.
+    current, plant : None
+        Another plant than the nominal vehicle (an ocean current, or any ``plant(t, x, u)``);
+        auvlab's own ``simulate_closed_loop`` has them (notebook 09). Not part of this exercise:
+        the tests pass neither, and you may raise ``NotImplementedError`` when one is given.
 
     Returns
     -------
