@@ -61,7 +61,13 @@ from .qp_builder import (
 from .qp_solver import QPResult, QPSolver
 from .receding_horizon import planned_inputs, receding_horizon_move
 from .rigid_body import inertia_tensor, rigid_body_coriolis, rigid_body_mass_matrix
-from .simulate import ClosedLoopResult, rk4_step, simulate_closed_loop, simulate_open_loop
+from .simulate import (
+    ClosedLoopResult,
+    one_blas_thread,
+    rk4_step,
+    simulate_closed_loop,
+    simulate_open_loop,
+)
 from .vehicles import (
     NPSAUV,
     crossflow_forces,
@@ -128,6 +134,7 @@ __all__ = [
     "kinematics_jacobian",
     "linearize",
     "mass_matrix",
+    "one_blas_thread",
     "paper",
     "planned_inputs",
     "plotting",

@@ -17,8 +17,9 @@ either, the integration takes the single-point fast path of :mod:`auvlab.dynamic
 
 from __future__ import annotations
 
+import contextlib
 import csv
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -37,6 +38,7 @@ __all__ = [
     "ClosedLoopResult",
     "Controller",
     "Plant",
+    "one_blas_thread",
     "rk4_step",
     "simulate_closed_loop",
     "simulate_open_loop",
@@ -62,6 +64,26 @@ def _f(x: np.ndarray, u: np.ndarray, vehicle: NPSAUV) -> np.ndarray:
     # The single-point path of auvlab.dynamics (equal to state_derivative_batch on one column to
     # round-off).
     return _state_derivative_one(x, u, vehicle)
+
+
+@contextlib.contextmanager
+def one_blas_thread() -> Iterator[None]:
+    """Run the enclosed code with one BLAS (and OpenMP) thread, as :func:`simulate_closed_loop`.
+
+    The MPC's matrices are small (12 states, tens of moves): there, OpenBLAS's worker threads
+    only add synchronisation, and a multi-threaded 15 × 15 ``expm`` was measured up to 15× slower
+    than a single-threaded one on a 2-core machine. Use it around your own loops of many small
+    linear-algebra calls (linearizations, Jacobian scans, replayed QPs).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> with one_blas_thread():
+    ...     float(np.linalg.det(np.eye(3)))
+    1.0
+    """
+    with threadpool_limits(1):
+        yield
 
 
 def rk4_step(
@@ -444,7 +466,7 @@ def simulate_closed_loop(
         steps = tqdm(steps, desc=label or "closed loop", unit="step", leave=False)
     # One BLAS thread while the loop runs: its matrices are small, and OpenBLAS's threads only
     # add synchronisation (a multi-threaded expm was measured up to 15x slower in this loop).
-    with threadpool_limits(1):
+    with one_blas_thread():
         for k in steps:
             u_k, info = controller.step(x[:, k], u_prev)
             infos.append(info)

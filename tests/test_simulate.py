@@ -266,3 +266,17 @@ def test_other_plants_are_validated(vehicle):
         auv.simulate_closed_loop(ctrl, x0, u0, 1.0, current=[0.1, 0.2])
     with pytest.raises(auv.NonFiniteError, match="current: .*'north'"):
         auv.simulate_open_loop(vehicle, x0, np.ones((5, 2)), 0.25, current=[np.nan, 0, 0])
+
+
+def test_one_blas_thread_limits_blas_inside_and_restores_it_after():
+    from threadpoolctl import threadpool_info
+
+    import auvlab as auv
+
+    blas = [i for i in threadpool_info() if i["user_api"] == "blas"]
+    before = [i["num_threads"] for i in blas]
+    with auv.one_blas_thread():
+        inside = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    after = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    assert blas and inside == [1] * len(blas)
+    assert after == before
