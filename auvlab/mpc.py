@@ -258,7 +258,7 @@ class MPCController(RecedingHorizon):
         How much one unit of slack relaxes each bounded state (default 1 in its unit).
     solver : str or QPSolver, default "proxsuite"
         A backend name or a configured :class:`~auvlab.qp_solver.QPSolver`; "proxsuite" means
-        ProxQP with polishing and the exact DAQP fallback
+        ProxQP (``polish="auto"``) with the exact DAQP fallback
         (:func:`auvlab.receding_horizon.default_solver`).
 
     Raises

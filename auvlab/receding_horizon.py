@@ -10,8 +10,8 @@ When the QP fails (or its move breaks a hard limit by more than 1e-9 of the rate
 controller applies the next move of the previous plan if that move satisfies the input and rate
 limits from u_{k−1} ("shifted_plan"), else holds u_{k−1} ("hold"; moved toward the input bounds at
 the maximum rate if u_{k−1} lies outside them). :attr:`StepInfo.fallback` says which; never a
-silent wrong input. With the default solver (ProxQP with polishing and the exact DAQP fallback,
-:class:`~auvlab.qp_solver.QPSolver`) a feasible QP does not fail.
+silent wrong input. With the default solver (ProxQP, polished when its duality gap is not tiny,
+and the exact DAQP fallback, :class:`~auvlab.qp_solver.QPSolver`) a feasible QP does not fail.
 """
 
 from __future__ import annotations
@@ -182,7 +182,7 @@ def planned_inputs(delta_u: object, u_prev: object) -> np.ndarray:
 def default_solver(solver: str | QPSolver) -> QPSolver:
     """The controllers' solver: a QPSolver as given, or one built from a backend name.
 
-    ``"proxsuite"`` is ProxQP with polishing, a small iteration budget (30 outer × 10 inner
+    ``"proxsuite"`` is ProxQP with ``polish="auto"``, a small iteration budget (30 outer × 10 inner
     iterations: on the paper's loops a healthy solve takes 2 iterations, median, and ≤ 12 for 99 %
     of them) and the exact fallbacks DAQP then quadprog (:class:`~auvlab.qp_solver.QPSolver`).
     When the soft state bounds' exact penalty dominates (its multiplier ≈ ρ = 1e5, 10³–10⁵ times
