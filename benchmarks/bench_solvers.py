@@ -8,7 +8,8 @@ rotating order), for several passes; a candidate's time on a QP is its median ov
 and the table reports the median (and 90th percentile) over the QPs.
 
 auvlab's path is ``QPSolver("proxsuite")`` warm-started as in the loop: one solver per pass,
-fed the QPs in closed-loop order, so each solve starts from the previous step's answer. The
+fed the QPs in closed-loop order, so each solve starts from the previous step's answer; the
+same with ``polish=True`` shows the price of certifying every answer. The
 reference is DAQP's own API (an exact active-set method, primal_tol 1e-10); quadprog is
 checked against it. The first-move error is max |z₀ − z₀_ref| over the QPs in the scaled
 variables z = Δu / (per-step rate limit), i.e. as a fraction of the rate limit (10 RPM, 1°).
@@ -115,6 +116,7 @@ def candidates() -> tuple[
 
     def reset() -> None:
         state["warm"] = QPSolver("proxsuite")
+        state["certified"] = QPSolver("proxsuite", polish=True)
         state["cold"] = QPSolver("proxsuite", warm_start=False)
 
     reset()
@@ -125,11 +127,16 @@ def candidates() -> tuple[
         state["last_backend_time"] = res.solve_time
         return res.z if res.success else None
 
+    def auvlab_certified(p: Prepared) -> np.ndarray | None:
+        res = state["certified"].solve(p.qp)
+        return res.z if res.success else None
+
     def auvlab_cold(p: Prepared) -> np.ndarray | None:
         res = state["cold"].solve(p.qp)
         return res.z if res.success else None
 
-    out["auvlab QPSolver('proxsuite'), warm (as in the loop)"] = auvlab_warm
+    out[AUVLAB] = auvlab_warm
+    out[AUVLAB_CERTIFIED] = auvlab_certified
     out["auvlab QPSolver('proxsuite'), no warm start"] = auvlab_cold
 
     def daqp_native(p: Prepared) -> np.ndarray | None:
@@ -191,6 +198,9 @@ def candidates() -> tuple[
 
 REFERENCE = "daqp (native API) — reference"
 AUVLAB = "auvlab QPSolver('proxsuite'), warm (as in the loop)"
+AUVLAB_CERTIFIED = "auvlab QPSolver('proxsuite', polish=True), warm: every answer certified"
+IN_ORDER = (AUVLAB, AUVLAB_CERTIFIED)
+"""Warm-started candidates: they solve every captured QP in closed-loop order."""
 
 
 def bench_horizon(qps: list[Any], passes: int, stride: int = 1) -> dict[str, Any]:
@@ -216,7 +226,7 @@ def bench_horizon(qps: list[Any], passes: int, stride: int = 1) -> dict[str, Any
             r = (k + p_i) % len(names)
             sampled = k % stride == 0
             for name in names[r:] + names[:r]:
-                if not sampled and name != AUVLAB:
+                if not sampled and name not in IN_ORDER:
                     continue
                 t0 = clock()
                 z = fns[name](p)
@@ -269,7 +279,7 @@ def section(results: dict[int, dict[str, Any]], t_final: float) -> C.Section:
     goal_rows: list[tuple[str, str, bool]] = []
     for Np, r in results.items():
         sol = r["solvers"]
-        others = {n: s for n, s in sol.items() if n != AUVLAB and s["failures"] == 0}
+        others = {n: s for n, s in sol.items() if not n.startswith("auvlab") and s["failures"] == 0}
         fastest = min(others, key=lambda n: others[n]["median_s"])
         t_fast = others[fastest]["median_s"]
         rows = []
@@ -349,10 +359,11 @@ def section(results: dict[int, dict[str, Any]], t_final: float) -> C.Section:
         "First-move errors are relative to the per-step rate limit (z = Δu / rate limit), "
         f"against DAQP; quadprog vs DAQP: {qp_cross}. *failed* = no answer or a status other "
         f"than solved. Tolerances: {opts}; auvlab: eps_abs 1e-9, eps_rel 0, duality-gap check, "
-        "no preconditioner, max_iter 1000; one-shot ProxSuite: the same settings, cold.\n\n"
-        + "\n\n".join(blocks)
-        + "\n\nGoals:\n\n"
-        + "\n".join(goals)
+        'no preconditioner, max_iter 1000, `polish="auto"` (an answer is polished when '
+        "ProxQP's |duality gap| exceeds 1e-6), and `polish=True` (every answer polished, "
+        "hence certified exact); one-shot ProxSuite: the same settings, cold. The auvlab "
+        "rows solve every captured QP in closed-loop order (warm start), timed on the "
+        "sampled ones.\n\n" + "\n\n".join(blocks) + "\n\nGoals:\n\n" + "\n".join(goals)
     )
     data = {str(k): v for k, v in results.items()}
     sec = C.Section("solvers", "QP solvers on the paper's QPs", body, data)
