@@ -177,18 +177,19 @@ def scaling_section(times: dict[int, dict[str, list[float]]], n: int) -> C.Secti
 def _stage_calls(ctrl: Any, x: np.ndarray, up: np.ndarray, reps: int) -> dict[str, float]:
     """Python-level calls (cProfile's count, builtins included) per call of each stage."""
     from auvlab.discretize import discretize
-    from auvlab.linearize import linearize
+    from auvlab.linearize import _vehicle_jacobian
     from auvlab.prediction import state_prediction
 
-    lin = linearize(ctrl.vehicle, x, up, inputs=ctrl.inputs)
-    disc = discretize(lin.A, lin.B, ctrl.dt, lin.drift)
+    idx = tuple(int(i) for i in ctrl.input_indices)
+    A, B, drift = _vehicle_jacobian(ctrl.vehicle, x, up, idx)  # what MPCController.step calls
+    disc = discretize(A, B, ctrl.dt, drift)
     pred = state_prediction(disc.F, disc.G, ctrl.Np, ctrl.Nc, disc.h)
     X_free = np.tile(x, ctrl.Np) + pred.c
     u_sel = up[ctrl.input_indices]
     qp = ctrl.builder.build(X_free, pred.Sdu, ctrl.x_ref, u_sel)
     calls = {
-        "linearize": lambda: linearize(ctrl.vehicle, x, up, inputs=ctrl.inputs),
-        "discretize": lambda: discretize(lin.A, lin.B, ctrl.dt, lin.drift),
+        "linearize": lambda: _vehicle_jacobian(ctrl.vehicle, x, up, idx),
+        "discretize": lambda: discretize(A, B, ctrl.dt, drift),
         "predict": lambda: state_prediction(disc.F, disc.G, ctrl.Np, ctrl.Nc, disc.h),
         "build": lambda: ctrl.builder.build(X_free, pred.Sdu, ctrl.x_ref, u_sel),
         "qp": lambda: ctrl.solver.solve(qp),
@@ -243,7 +244,7 @@ def profile_section(x: np.ndarray, u_prev: np.ndarray, n: int, Np: int = 20) -> 
     # Cumulative time of the stage functions (profiled; cProfile inflates Python-heavy code).
     # (a path fragment, the function name): robust to auvlab's modules being split or renamed.
     wanted = {
-        "linearize": ("auvlab/", "linearize"),
+        "linearize": ("auvlab/", "linearize|_vehicle_jacobian"),
         "discretize": ("auvlab/", "discretize"),
         "predict": ("auvlab/", "state_prediction"),
         "build (QP data)": ("auvlab/qp", "build|_build"),
