@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -114,13 +115,20 @@ class CondensedQP:
         Returns 0.0 when every constraint holds.
         """
         z = np.asarray(z, dtype=float)
-        n, ndu = self.q.shape[0], self.n_du
-        if z.shape != (n,) or not np.isfinite(z).all():
+        if z.shape != (self.q.shape[0],) or not np.isfinite(z).all():
             return float("inf")
-        over = np.maximum(self.lb - z, z - self.ub)  # > 0 outside the bounds
-        worst = max(0.0, float((over[:ndu] * self.scale).max()) if ndu else 0.0)
-        if n > ndu:
-            worst = max(worst, float(over[ndu:].max()))
+        return self._violation(z)
+
+    @cached_property
+    def _unit(self) -> np.ndarray:
+        """Per-variable unit of the bound violations: ``scale`` on ΔU, 1 on the slack."""
+        unit = np.ones(self.q.shape[0])
+        unit[: self.n_du] = self.scale
+        return unit
+
+    def _violation(self, z: np.ndarray) -> float:
+        """:meth:`max_violation` of a finite (n,) float array (no checks; the solver's path)."""
+        worst = max(0.0, float((np.maximum(self.lb - z, z - self.ub) * self._unit).max()))
         if self.G is not None and self.G.shape[0]:
             worst = max(worst, float((self.G @ z - self.h).max()))
         if self.A is not None and self.A.shape[0]:

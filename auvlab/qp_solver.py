@@ -314,7 +314,7 @@ class QPSolver:
         """
         if z is None or z.shape != (qp.n,) or not np.isfinite(z).all():
             return np.full(qp.n, np.nan), ("error" if status == "solved" else status), np.inf
-        viol = qp.max_violation(z)
+        viol = qp._violation(z)  # = qp.max_violation(z), z checked above
         if status == "solved" and viol > self.feasibility_tol:
             status = "inaccurate"
         return z, status, viol

@@ -117,6 +117,7 @@ def candidates() -> tuple[
     def reset() -> None:
         state["warm"] = QPSolver("proxsuite")
         state["certified"] = QPSolver("proxsuite", polish=True)
+        state["bare"] = QPSolver("proxsuite", polish=False)
         state["cold"] = QPSolver("proxsuite", warm_start=False)
 
     reset()
@@ -131,12 +132,17 @@ def candidates() -> tuple[
         res = state["certified"].solve(p.qp)
         return res.z if res.success else None
 
+    def proxqp_alone(p: Prepared) -> np.ndarray | None:
+        z, status, _, _ = state["bare"]._solve_proxsuite(p.qp)  # update + solve, nothing else
+        return z if status == "solved" else None
+
     def auvlab_cold(p: Prepared) -> np.ndarray | None:
         res = state["cold"].solve(p.qp)
         return res.z if res.success else None
 
     out[AUVLAB] = auvlab_warm
     out[AUVLAB_CERTIFIED] = auvlab_certified
+    out[PROXQP_ALONE] = proxqp_alone
     out["auvlab QPSolver('proxsuite'), no warm start"] = auvlab_cold
 
     def daqp_native(p: Prepared) -> np.ndarray | None:
@@ -199,7 +205,8 @@ def candidates() -> tuple[
 REFERENCE = "daqp (native API) — reference"
 AUVLAB = "auvlab QPSolver('proxsuite'), warm (as in the loop)"
 AUVLAB_CERTIFIED = "auvlab QPSolver('proxsuite', polish=True), warm: every answer certified"
-IN_ORDER = (AUVLAB, AUVLAB_CERTIFIED)
+PROXQP_ALONE = "auvlab's ProxQP workspace alone: update + solve, warm, no checks"
+IN_ORDER = (AUVLAB, AUVLAB_CERTIFIED, PROXQP_ALONE)
 """Warm-started candidates: they solve every captured QP in closed-loop order."""
 
 
@@ -304,7 +311,9 @@ def section(results: dict[int, dict[str, Any]], t_final: float) -> C.Section:
             f"{C.goal(ratio <= 2.0)}); first move max error {C.fmt_err(a['first_move_err_max'])}"
             f" of the rate limit, {a['n_err_gt_1e-6']} of {r['n_qps']} QPs above 1e-6 "
             f"(goal ≤ 1e-6 on every QP: "
-            f"{C.goal(a['first_move_err_max'] <= 1e-6 and a['failures'] == 0)})."
+            f"{C.goal(a['first_move_err_max'] <= 1e-6 and a['failures'] == 0)}). The ProxQP "
+            f"call alone (no polish, no checks) takes {C.fmt_time(sol[PROXQP_ALONE]['median_s'])}"
+            f", {sol[PROXQP_ALONE]['median_s'] / t_fast:.2f}× the fastest."
         )
         goal_rows.append(
             (
@@ -331,7 +340,7 @@ def section(results: dict[int, dict[str, Any]], t_final: float) -> C.Section:
         blocks.append(
             f"**Np = {Np}** — {sampled}, {r['n_vars']} variables, {r['n_rows']} "
             f"inequality rows + box bounds, {r['passes']} interleaved passes; auvlab's "
-            f"ProxSuite backend call alone (init/update + solve, `QPResult.solve_time`): "
+            f"`QPResult.solve_time` (the whole `QPSolver.solve`, timed inside it): "
             f"{C.fmt_time(r['auvlab_backend_median_s'])}.\n\n"
             + C.table(
                 [
