@@ -68,6 +68,10 @@ __all__ = [
     "write_outputs",
 ]
 
+SLACK_USED = 1e-9
+"""A slack above this counts as used (``steps_with_slack``); below it is the QP solver's
+tolerance (ProxQP returns slacks of order 1e-12 where the exact answer is 0)."""
+
 PAPER_Q = (400.0, 100.0, 10.0, 1.0, 400.0, 500.0)
 """The paper's six state weights, as printed."""
 
@@ -220,7 +224,7 @@ class PaperRun:
             ("overshoot [%]", "{:>13.2f}", "overshoot_percent"),
             ("max |θ| [deg]", "{:>13.2f}", "max_abs_pitch_deg"),
             ("max z [m]", "{:>9.3f}", "max_depth"),
-            ("slack", "{:>9.2e}", "max_slack"),
+            ("max slack", "{:>9.2e}", "max_slack"),
             ("QP fail", "{:>7d}", "qp_failures"),
             ("step med/max [ms]", "{:>17}", "_timing"),
         ]
@@ -236,6 +240,9 @@ class PaperRun:
                     val = "—" if s[key] is None else f"{s[key]:.2f}"
                 elif key == "_timing":
                     val = f"{s['step_time_median_ms']:.2f} / {s['step_time_max_ms']:.1f}"
+                elif key == "max_slack" and s[key] <= SLACK_USED:
+                    val = "<1e-9" if s[key] > 0 else "0"  # at the solver's tolerance: unused
+                    fmt = "{:>9}"
                 else:
                     val = s[key]
                 row.append(fmt.format(val))
@@ -294,7 +301,7 @@ def summarize(result: ClosedLoopResult, scenario: PaperScenario) -> dict[str, An
         "final_depth": float(z[-1]),
         "violations": viol,
         "max_slack": float(max((i.slack for i in infos), default=0.0)),
-        "steps_with_slack": int(sum(i.slack > 1e-9 for i in infos)),
+        "steps_with_slack": int(sum(i.slack > SLACK_USED for i in infos)),
         "qp_failures": result.qp_failures,
         "fallbacks": result.fallback_counts,
         "step_time_median_ms": float(1e3 * np.median(totals)),
