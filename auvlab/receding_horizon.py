@@ -37,9 +37,13 @@ __all__ = [
 ]
 
 
-_MOVE_TOL = 1e-9
+_MOVE_TOL = 1e-6
 """A solver move outside a hard limit by more than this fraction of the input's per-step rate
-limit (the QP variable scale) is a failure; smaller excursions are clipped away."""
+limit (the QP variable scale) is a failure; smaller excursions are clipped away, so the applied
+input always meets the limits exactly. 1e-6 is the accuracy asked of the QP's first move (and
+its feasibility tolerance): ProxQP's unpolished answers (``polish="auto"``) lie up to ~1e-7 of a
+rate limit outside an active limit (1000 randomized loops: 21 of 10,014 moves beyond 1e-8, none
+beyond 1e-7), which is round-off for the controller, not a failure."""
 
 
 @dataclass(frozen=True)

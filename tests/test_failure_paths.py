@@ -231,3 +231,38 @@ def test_nan_in_the_plant_stops_the_run_with_the_time(slow_start, monkeypatch):
     with pytest.raises(NonFiniteError, match=r"non-finite at t = 0.25 s \(step 1\)") as exc:
         simulate_closed_loop(paper_controller(), x0, u0, 1.0)
     assert isinstance(exc.value, AuvlabError) and isinstance(exc.value, ValueError)
+
+
+class OffsetSolver(QPSolver):
+    """The controllers' solver, with the first propeller move pushed past its rate limit."""
+
+    def __init__(self, excess: float) -> None:
+        super().__init__(max_iter=30, max_iter_in=10, fallback=("daqp", "quadprog"))
+        self.excess = excess  # in units of the rate limit (the QP variable's scale)
+
+    def solve(self, qp):
+        import dataclasses
+
+        res = super().solve(qp)
+        z = res.z.copy()
+        z[0] = qp.ub[0] + self.excess
+        return dataclasses.replace(res, z=z, du=qp.delta_u(z))
+
+
+@pytest.mark.parametrize(("excess", "clipped"), [(5e-7, True), (5e-6, False)])
+def test_a_move_past_a_limit_is_clipped_at_round_off_and_rejected_beyond(
+    slow_start, excess, clipped
+):
+    """Below the move tolerance (1e-6 of the rate limit) the excursion is the solver's round-off
+    and is clipped away; beyond it the answer is wrong and the controller falls back."""
+    x0, u0 = slow_start
+    mpc = paper_controller()
+    mpc.solver = OffsetSolver(excess)
+    u, info = mpc.step(x0, u0)
+    rate = 40.0 * 0.25  # RPM per step
+    if clipped:
+        assert info.success and info.status == "solved"
+        assert u[N] - u0[N] == rate  # exactly at the limit
+    else:
+        assert not info.success and info.status == "move_violates_limits"
+        assert info.fallback == "hold" and abs(u[N] - u0[N]) <= rate
