@@ -270,19 +270,28 @@ def _single_data(vehicle: NPSAUV) -> tuple | None:
     dx, stations, moments = _strips(v.L, v.n_strips)
     coef, Minv = fast
     k = v.Ct_coeff * v.L**2 / 2.0
+    # Strip velocities [v_l; w_l] (2·n_strips,) = B @ (v, w, r, q): v_l = v + x_L r, w_l = w − x_L q
+    ns = stations.size
+    B = np.zeros((2 * ns, 4))
+    B[:ns, 0], B[ns:, 1], B[:ns, 2], B[ns:, 3] = 1.0, 1.0, stations, -stations
+    # (vw·drag) @ moments.T = [[ΣY, Σx_L·Y], [ΣZ, Σx_L·Z]] (unscaled) -> the cross-flow forces
+    # (Y, Z, M = −Σx_L·Z, N = Σx_L·Y)·(−ρ/2·dx), mapped through M⁻¹ in one (6, 4) matrix
+    T = np.zeros((4, 4))  # rows Y, Z, M, N from the flattened [[Y, N], [Z, Zm]]
+    T[0, 0], T[1, 2], T[2, 3], T[3, 1] = 1.0, 1.0, -1.0, 1.0
+    K = (-0.5 * v.rho * dx) * (Minv[:, [1, 2, 4, 5]] @ T)
     return (
-        np.ascontiguousarray(coef),
-        np.ascontiguousarray(Minv[:, [1, 2, 4, 5]]),  # the cross-flow Y, Z, M, N (X, K are 0)
-        np.array([[1.0], [-1.0]]) * stations,  # rows x_L and −x_L
+        np.ascontiguousarray(np.hstack([coef, K])),  # (6, 44 + 4): monomials and cross-flow
+        B,
         np.array([v.Cdy * v.Hx, v.Cdz * v.Bx]),
         np.ascontiguousarray(moments.T),
-        -0.5 * v.rho * dx,
         float(v.crossflow_eps),
         v.prop_ratio * (2.0 * np.pi / 60.0),
         k,
         float(np.sqrt(k + 1.0) - 1.0),
         float(v.Cd0),
         np.concatenate((_MONO_I, _MONO_J, _MONO_K)),
+        len(_MONOMIALS),
+        ns,
     )
 
 
@@ -300,7 +309,7 @@ def _state_derivative_one(x: np.ndarray, u: np.ndarray, vehicle: NPSAUV) -> np.n
     data = entry[1]
     if data is None:
         return state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]
-    C, M4, xl2, cd, moments_t, half_rho_dx, eps, a_per_rpm, k, c1, cd0, idx = data
+    CK, B, cd, moments_t, eps, a_per_rpm, k, c1, cd0, idx, n_mono, ns = data
     _, _, _, phi, theta, psi, uu, v, w, p, q, r = x.tolist()
     dr, ds, dbp, dbs, n = u.tolist()
     cf, sf = math.cos(phi), math.sin(phi)
@@ -321,17 +330,15 @@ def _state_derivative_one(x: np.ndarray, u: np.ndarray, vehicle: NPSAUV) -> np.n
          st, ct * sf, ct * cf)
     )  # fmt: skip
     m = S[idx].reshape(3, -1)
-    mono = m[0] * m[1]
-    mono *= m[2]
-    # cross-flow strips: rows v_l = v + x_L r, w_l = w − x_L q
-    vw = xl2 * np.array(((r,), (q,)))
-    vw[0] += v
-    vw[1] += w
+    terms = np.empty(n_mono + 4)  # the monomials, then the four cross-flow sums
+    np.multiply(m[0], m[1], out=terms[:n_mono])
+    terms[:n_mono] *= m[2]
+    # cross-flow strips: v_l = v + x_L r, w_l = w − x_L q, drag ∝ (C_dy H v_l² + C_dz B w_l²)/U_cf
+    vw = (B @ np.array((v, w, r, q))).reshape(2, ns)
     sq = vw * vw
     drag = cd @ sq / (np.sqrt(sq[0] + sq[1]) + eps)
-    (Y, N), (Z, Zm) = (vw * drag) @ moments_t
+    terms[n_mono:] = ((vw * drag) @ moments_t).ravel()
     out = np.empty(12)
     out[:6] = (cp * x2 - sp * v1, sp * x2 + cp * v1, z2, p + st * aa / ct, cf * q - sf * r, aa / ct)
-    # einsum as in the batch path (same summation order), then the cross-flow forces
-    out[6:] = np.einsum("ij,j->i", C, mono) + M4 @ (half_rho_dx * np.array((Y, Z, -Zm, N)))
+    out[6:] = CK @ terms
     return out
