@@ -377,8 +377,11 @@ def _run_parallel(
     import time
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    # fork (Linux) starts the workers with auvlab already imported; spawn elsewhere
-    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    # forkserver (POSIX): workers start from a fresh single-threaded server, not by forking this
+    # process (whose BLAS and solver threads make fork unsafe); spawn elsewhere. Measured here:
+    # the whole CLI run 7.2 s with fork, 7.4 s with forkserver, 8.7 s with spawn.
+    starts = multiprocessing.get_all_start_methods()
+    method = "forkserver" if "forkserver" in starts else "spawn"
     order = sorted(scenario.horizons, reverse=True)
     out: dict[int, tuple[ClosedLoopResult, dict[str, Any]]] = {}
     t0 = time.perf_counter()
