@@ -39,6 +39,7 @@ from .exceptions import (
     SolverError,
     UnitError,
 )
+from .jacobian import jacobian
 from .kinematics import euler_rate_matrix, kinematics_jacobian, rotation_zyx, skew, wrap_to_pi
 from .linearize import AffineModel, linearize
 from .model import auv_nlsys, trim
@@ -131,6 +132,7 @@ __all__ = [
     "input_constraints",
     "input_index",
     "input_vector",
+    "jacobian",
     "kinematics_jacobian",
     "linearize",
     "mass_matrix",

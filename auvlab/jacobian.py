@@ -337,9 +337,9 @@ def _analytic_jacobian(
     drift[6:] = res[6 * _NS :]
     # everything else is finite for finite (x, u) and |cos θ| > 0
     if not math.isfinite(float(res.sum()) + sum(terms)):
-        raise NonFiniteError(
-            "linearize: the Jacobian or f(x0, u0) has non-finite entries at this (x0, u0)"
-        )
+        if not np.isfinite(drift).all():  # the same messages as the central differences
+            raise NonFiniteError(f"linearize: f(x0, u0) is not a finite (12,) vector: {drift}")
+        raise NonFiniteError("linearize: the Jacobian has non-finite entries at this (x0, u0)")
     return out[:, :N_STATES], out[:, _input_columns(in_idx)], drift
 
 

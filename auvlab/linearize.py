@@ -239,8 +239,10 @@ def linearize(
         the others are held at u0.
     outputs : list of str, optional
         State names measured by C (default all states).
-    method : {"central", "forward"}
-        Central differences (default, error O(h²)) or one-sided (O(h), as python-control).
+    method : {"central", "forward", "analytic"}
+        Central differences (default, error O(h²)), one-sided (O(h), as python-control), or
+        the exact derivatives of the vehicle's equations (:mod:`auvlab.jacobian`, what
+        :class:`~auvlab.mpc.MPCController` uses; vehicles only).
 
     Returns
     -------
@@ -272,8 +274,13 @@ def linearize(
     >>> bool(np.allclose(ours.A, theirs.A, rtol=1e-3, atol=1e-5))
     True
     """
-    method = check_choice(method, "method", tuple(_REL_STEP))
+    method = check_choice(method, "method", (*_REL_STEP, "analytic"))
     if is_control_instance(vehicle_or_sys, "NonlinearIOSystem"):
+        if method == "analytic":
+            raise ConfigurationError(
+                'method: "analytic" needs an auvlab vehicle (a control.NonlinearIOSystem is '
+                'differentiated numerically: use "central" or "forward")'
+            )
         sys = vehicle_or_sys
         if not sys.isctime():
             raise ConfigurationError(
@@ -305,7 +312,18 @@ def linearize(
         raise NonFiniteError(f"linearize: f(x0, u0) is not a finite ({x.size},) vector: {drift}")
     in_idx = _select(inputs, all_inputs, "inputs")
     out_idx = _select(outputs, state_names, "outputs")
-    A, B = _jacobian(fbatch, x, u, in_idx, method, drift)
+    if method == "analytic":
+        from .jacobian import _analytic_jacobian
+
+        exact = _analytic_jacobian(vehicle, x, u, in_idx)
+        if exact is None:
+            raise ConfigurationError(
+                'method: "analytic" is not available for this vehicle (its forces have no '
+                'compiled form, see auvlab.dynamics); use "central"'
+            )
+        A, B = exact[0], exact[1]
+    else:
+        A, B = _jacobian(fbatch, x, u, in_idx, method, drift)
     return AffineModel(
         A=A,
         B=B,

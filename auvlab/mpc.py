@@ -31,6 +31,7 @@ from .conventions import INPUT_UNITS, INPUTS, N_INPUTS, N_STATES, STATE_UNITS, S
 from .discretize import discretize
 from .dynamics import check_vehicle
 from .exceptions import ConfigurationError
+from .jacobian import _analytic_jacobian
 from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
 from .linearize import _vehicle_jacobian
 from .mpc_arguments import bounds_by_name, named_weights
@@ -452,8 +453,12 @@ class MPCController(RecedingHorizon):
         up = as_vector(u_prev, "u_prev", N_INPUTS, labels=INPUTS)
         if abs(math.cos(xv[StateIdx.THETA])) < THETA_SINGULARITY_MARGIN:
             euler_rate_matrix(xv[StateIdx.PHI], xv[StateIdx.THETA])  # raises, naming theta
-        # linearize(self.vehicle, xv, up, inputs=self.inputs) without re-validating its arguments
-        A, B, drift = _vehicle_jacobian(self.vehicle, xv, up, self._input_idx)
+        # linearize(self.vehicle, xv, up, inputs=self.inputs, method="analytic"), without
+        # re-validating its arguments; central differences for a vehicle without compiled form
+        jac = _analytic_jacobian(self.vehicle, xv, up, self._input_idx)
+        if jac is None:
+            jac = _vehicle_jacobian(self.vehicle, xv, up, self._input_idx)
+        A, B, drift = jac
         t1 = time.perf_counter()
         disc = discretize(A, B, self.dt, drift)
         t2 = time.perf_counter()

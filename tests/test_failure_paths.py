@@ -201,7 +201,9 @@ def test_nan_in_the_model_drift_is_a_clear_error(slow_start):
 
 
 def test_nan_in_the_model_jacobian_is_a_clear_error(slow_start, monkeypatch):
-    """f finite at (x_k, u_{k−1}) but NaN at a perturbed point: the Jacobian is rejected."""
+    """f finite at (x_k, u_{k−1}) but NaN at a perturbed point: the Jacobian is rejected. (The
+    central differences, which the controller uses for a vehicle without compiled form, e.g. a
+    propeller coefficient of the other sign.)"""
     x0, u0 = slow_start
     real = linearize_module.state_derivative_batch
 
@@ -213,8 +215,9 @@ def test_nan_in_the_model_jacobian_is_a_clear_error(slow_start, monkeypatch):
         return out
 
     monkeypatch.setattr(linearize_module, "state_derivative_batch", nan_off_centre)
+    vehicle = NPSAUV("mss", Ct_coeff=-0.008)  # no compiled form: central differences
     with pytest.raises(NonFiniteError, match="Jacobian has non-finite entries"):
-        paper_controller().step(x0, u0)
+        paper_controller(vehicle=vehicle).step(x0, u0)
 
 
 def test_nan_in_the_plant_stops_the_run_with_the_time(slow_start, monkeypatch):

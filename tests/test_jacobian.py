@@ -226,10 +226,12 @@ def test_complex_mss_propeller_raises_like_the_fallback() -> None:
     vehicle = auv.NPSAUV("mss")
     x = auv.state_vector(u=0.2, z=10.0)
     u = auv.input_vector(n=-1500.0)  # η = −9.4: k·η|η| + 1 < 0, MSS turns complex
-    with pytest.raises(NonFiniteError, match="non-finite"):
+    with pytest.raises(NonFiniteError, match=r"f\(x0, u0\) is not a finite") as exact:
         _analytic_jacobian(vehicle, x, u, (4,))
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(NonFiniteError) as central:
         _vehicle_jacobian(vehicle, x, u, (4,))
+    # the same message either way (the controller uses one or the other)
+    assert str(exact.value).split(":")[:2] == str(central.value).split(":")[:2]
 
 
 def test_public_function() -> None:

@@ -237,3 +237,55 @@ def test_the_controllers_jacobian_path_equals_linearize():
             np.testing.assert_array_equal(A, ref.A)
             np.testing.assert_array_equal(B, ref.B)
             np.testing.assert_allclose(drift, ref.drift, rtol=1e-12, atol=1e-15)
+
+
+def test_analytic_method_agrees_with_central_differences():
+    """method="analytic" (the controller's path) against linearize's own central differences:
+    they differ by the O(h²) truncation of the differences only."""
+    rng = np.random.default_rng(11)
+    for vehicle in (auv.NPSAUV(), auv.NPSAUV("mss")):
+        for _ in range(4):
+            x = auv.state_vector(u=rng.uniform(0.3, 2.0), z=10.0)
+            x[3:5] = rng.uniform(-0.4, 0.4, 2)
+            x[7:] = rng.uniform(-0.1, 0.1, 5)
+            u = auv.input_vector(delta_s=rng.uniform(-0.3, 0.3), n=rng.uniform(300, 1500))
+            exact = auv.linearize(vehicle, x, u, inputs=["n", "delta_s"], method="analytic")
+            fd = auv.linearize(vehicle, x, u, inputs=["n", "delta_s"])
+            for got, ref in ((exact.A, fd.A), (exact.B, fd.B)):
+                scale = np.maximum(np.abs(ref).max(axis=1, keepdims=True), 1e-12)
+                assert np.max(np.abs(got - ref) / scale) < 1e-6
+            np.testing.assert_array_equal(exact.drift, fd.drift)  # f(x0, u0), the same call
+
+
+def test_analytic_method_errors_name_what_to_use():
+    x0, u0 = auv.trim()
+    with pytest.raises(ConfigurationError, match='"central"'):
+        auv.linearize(auv.auv_nlsys(), x0, u0, method="analytic")
+    no_compiled_form = auv.NPSAUV("mss", Ct_coeff=-0.008)
+    with pytest.raises(ConfigurationError, match="no\\s+compiled form"):
+        auv.linearize(no_compiled_form, x0, u0, method="analytic")
+    # the central differences still work for it
+    assert auv.linearize(no_compiled_form, x0, u0).A.shape == (12, 12)
+
+
+def test_the_controller_uses_the_analytic_jacobian_and_falls_back(monkeypatch):
+    import auvlab.mpc as mpc_module
+
+    sc = auv.paper.PaperScenario()
+    x0, u0 = sc.initial_condition()
+    calls = {"fd": 0}
+    real = mpc_module._vehicle_jacobian
+
+    def counting(*args):
+        calls["fd"] += 1
+        return real(*args)
+
+    monkeypatch.setattr(mpc_module, "_vehicle_jacobian", counting)
+    _, info = sc.controller(10).step(x0, u0)
+    assert info.success and calls["fd"] == 0  # the exact Jacobian, no finite differences
+    ctrl = auv.MPCController(
+        auv.NPSAUV("mss", Ct_coeff=-0.008), Np=5, Q={"u": 1.0}, R=[1e-4, 1.0],
+        x_ref=auv.trim()[0],
+    )  # fmt: skip
+    _, info = ctrl.step(*auv.trim())
+    assert info.success and calls["fd"] == 1  # no compiled form: central differences
