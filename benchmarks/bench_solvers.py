@@ -280,6 +280,32 @@ def bench_horizon(qps: list[Any], passes: int, stride: int = 1) -> dict[str, Any
     return out
 
 
+HEAD_TO_HEAD = (AUVLAB, AUVLAB_CERTIFIED, PROXQP_ALONE, "quadprog (native API)", REFERENCE)
+"""The head-to-head run: auvlab against the two native active-set solvers only."""
+
+
+def head_to_head(qps: list[Any], passes: int) -> dict[str, float]:
+    """Median time per QP of :data:`HEAD_TO_HEAD` on every captured QP, interleaved.
+
+    A cross-check of the full comparison, where a dozen solvers (interior-point and ADMM codes
+    with large allocations) run between two auvlab calls: here only these five run, in rotating
+    order, on every QP in closed-loop order.
+    """
+    fns, reset, _ = candidates()
+    prepared = [Prepared(qp) for qp in qps]
+    times = {n: np.full((passes, len(prepared)), np.nan) for n in HEAD_TO_HEAD}
+    clock = time.perf_counter
+    for p_i in range(passes):
+        reset()
+        for k, p in enumerate(prepared):
+            r = (k + p_i) % len(HEAD_TO_HEAD)
+            for name in HEAD_TO_HEAD[r:] + HEAD_TO_HEAD[:r]:
+                t0 = clock()
+                fns[name](p)
+                times[name][p_i, k] = clock() - t0
+    return {n: float(np.median(np.median(t, axis=0))) for n, t in times.items()}
+
+
 def section(results: dict[int, dict[str, Any]], t_final: float) -> C.Section:
     blocks = []
     goals = []
@@ -315,10 +341,21 @@ def section(results: dict[int, dict[str, Any]], t_final: float) -> C.Section:
             f"call alone (no polish, no checks) takes {C.fmt_time(sol[PROXQP_ALONE]['median_s'])}"
             f", {sol[PROXQP_ALONE]['median_s'] / t_fast:.2f}× the fastest."
         )
+        h2h = r["head_to_head"]
+        h_fast_name = min(("quadprog (native API)", REFERENCE), key=lambda n: h2h[n])
+        h_ratio = h2h[AUVLAB] / h2h[h_fast_name]
+        goals.append(
+            f"- Np = {Np}, head to head (only auvlab, quadprog and DAQP interleaved, every QP): "
+            f"auvlab {C.fmt_time(h2h[AUVLAB])}, {h_fast_name} {C.fmt_time(h2h[h_fast_name])}: "
+            f"**{h_ratio:.2f}×** (goal ≤ 2×: {C.goal(h_ratio <= 2.0)}); every answer certified "
+            f"(polish=True) {C.fmt_time(h2h[AUVLAB_CERTIFIED])} "
+            f"({h2h[AUVLAB_CERTIFIED] / h2h[h_fast_name]:.2f}×); ProxQP call alone "
+            f"{C.fmt_time(h2h[PROXQP_ALONE])} ({h2h[PROXQP_ALONE] / h2h[h_fast_name]:.2f}×)."
+        )
         goal_rows.append(
             (
                 f"ProxSuite QP within 2× of the fastest solver, Np = {Np}",
-                f"{ratio:.2f}× ({fastest})",
+                f"{ratio:.2f}× ({fastest}); head to head {h_ratio:.2f}× ({h_fast_name})",
                 ratio <= 2.0,
             )
         )
@@ -372,7 +409,14 @@ def section(results: dict[int, dict[str, Any]], t_final: float) -> C.Section:
         "ProxQP's |duality gap| exceeds 1e-6), and `polish=True` (every answer polished, "
         "hence certified exact); one-shot ProxSuite: the same settings, cold. The auvlab "
         "rows solve every captured QP in closed-loop order (warm start), timed on the "
-        "sampled ones.\n\n" + "\n\n".join(blocks) + "\n\nGoals:\n\n" + "\n".join(goals)
+        "sampled ones.\n\n"
+        + "\n\n".join(blocks)
+        + (
+            "\n\nGoals (with a cross-check: the same ratio head to head, i.e. only auvlab, "
+            "quadprog and DAQP interleaved on every QP, so that no other solver runs between "
+            "two auvlab calls):\n\n"
+        )
+        + "\n".join(goals)
     )
     data = {str(k): v for k, v in results.items()}
     sec = C.Section("solvers", "QP solvers on the paper's QPs", body, data)
@@ -390,6 +434,7 @@ def run(quick: bool = False) -> list[C.Section]:
     for Np in horizons:
         qps = capture(Np, t_final)
         results[Np] = bench_horizon(qps, passes, stride)
+        results[Np]["head_to_head"] = head_to_head(qps, passes)
     sec = section(results, t_final)
     sec.seconds = time.perf_counter() - t0
     return [sec]
