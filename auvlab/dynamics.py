@@ -11,9 +11,10 @@ computed once per vehicle (a cached property of the frozen parameter dataclass).
 :func:`state_derivative` is the validated public entry point; :func:`state_derivative_batch`
 evaluates many (x, u) pairs at once without checks (vectorized Jacobians, RK4 plants).
 
-Speed: the successive-linearization MPC evaluates f at 2·(12 + 2) perturbed points every sample,
-and with ~40-element arrays the cost is numpy's per-call overhead, not arithmetic. So ν̇ is
-evaluated in a compiled form: apart from the cross-flow strips, every force of
+Speed: the RK4 plant evaluates f 20 times per sample and central differences at 2·(12 + 2)
+perturbed points, and with ~40-element arrays the cost is numpy's per-call overhead, not
+arithmetic. So ν̇ is evaluated in a compiled form (which :mod:`auvlab.jacobian` also
+differentiates exactly, for the controller): apart from the cross-flow strips, every force of
 :mod:`auvlab.vehicles.npsauv` is a fixed linear combination of 44 monomials (products of up to
 three of ν, the planes, the propeller factors of ``propeller_terms``, u², sinθ, cosθ·sinφ,
 cosθ·cosφ). The coefficients, premultiplied by M⁻¹, are recovered once per vehicle by a

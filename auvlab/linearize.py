@@ -13,6 +13,8 @@ The Jacobians are computed by central differences, all 2·(nx+nu) perturbed poin
 (h_j = ε^{1/3}·max(|z_j|, 1), so the propeller speed in the hundreds of RPM and angles in rad each
 get a step that balances truncation against round-off; error O(h²) ≈ 1e-10 relative).
 ``control.linearize`` uses a one-sided difference with a fixed absolute step of 1e-6 instead.
+``method="analytic"`` gives the exact derivatives of the vehicle's equations instead
+(:mod:`auvlab.jacobian`); that is what :class:`~auvlab.mpc.MPCController` uses at every sample.
 
 Examples
 --------

@@ -5,8 +5,9 @@ state x_k and the last applied input u_{k−1} (keeping the drift f(x_k, u_{k−
 exactly (ZOH, Δt), predicts the states over Np steps in deviation coordinates (eq. 14 corrected,
 :func:`auvlab.state_prediction`), builds the condensed QP of eq. (15) with the Table 2 limits
 (:class:`auvlab.qp_builder.CondensedQPBuilder`) and solves it with a persistent, warm-started
-ProxSuite solver whose answers are certified, with DAQP as the exact fallback
-(:class:`auvlab.qp_solver.QPSolver`). The first move is applied: u_k = u_{k−1} + Δu_0.
+ProxSuite solver (answers polished and certified unless ProxQP's duality gap is tiny), with DAQP
+as the exact fallback (:class:`auvlab.qp_solver.QPSolver`). The first move is applied:
+u_k = u_{k−1} + Δu_0.
 
 :class:`LinearMPC` is the same controller for a fixed discrete model ``x⁺ = F x + G u + h``
 (no vehicle), for teaching and for tests against Wang (2009) and python-control.
@@ -273,7 +274,9 @@ class MPCController(RecedingHorizon):
 
     Notes
     -----
-    Per step: (A, B, d) = linearize(x_k, u_{k−1}); (F, G, h) = ZOH(Δt); the deviation
+    Per step: (A, B, d) = linearize(x_k, u_{k−1}) with the exact Jacobian
+    (``method="analytic"``, :mod:`auvlab.jacobian`; central differences for a vehicle whose
+    forces have no compiled form); (F, G, h) = ZOH(Δt); the deviation
     prediction X̃ = S_Δu ΔU + c (x̃_0 = 0, ũ_{−1} = 0) gives the absolute prediction
     X = x_k + X̃; the QP is eq. (15) with Table 2's limits; u_k = u_{k−1} + Δu_0.
     Everything that does not depend on (x_k, u_{k−1}) (stacked weights, index arrays, the QP
