@@ -36,6 +36,8 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -242,13 +244,24 @@ def _fit(vehicle: NPSAUV) -> tuple[np.ndarray, np.ndarray] | None:
     return Minv @ coef, Minv
 
 
-def _compiled(vehicle: NPSAUV) -> tuple[np.ndarray, np.ndarray] | None:
+def _per_vehicle(
+    cache: dict[int, tuple[weakref.ref, Any]], vehicle: NPSAUV, build: Callable[[NPSAUV], Any]
+) -> Any:
+    """``build(vehicle)``, computed once per vehicle object and kept while the object lives.
+
+    Keyed by ``id``, with a weak reference so that the entry goes with the vehicle (keying by
+    the frozen dataclass's value would hash every one of its fields at every call).
+    """
     key = id(vehicle)
-    entry = _COMPILED.get(key)
+    entry = cache.get(key)
     if entry is None or entry[0]() is not vehicle:
-        entry = (weakref.ref(vehicle, lambda _, k=key: _COMPILED.pop(k, None)), _fit(vehicle))
-        _COMPILED[key] = entry
+        entry = (weakref.ref(vehicle, lambda _, k=key: cache.pop(k, None)), build(vehicle))
+        cache[key] = entry
     return entry[1]
+
+
+def _compiled(vehicle: NPSAUV) -> tuple[np.ndarray, np.ndarray] | None:
+    return _per_vehicle(_COMPILED, vehicle, _fit)
 
 
 # Single-point path (the RK4 plant): the same compiled form with Python floats for the
@@ -302,12 +315,7 @@ def _state_derivative_one(x: np.ndarray, u: np.ndarray, vehicle: NPSAUV) -> np.n
     Equal to ``state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]`` to round-off
     (tests/test_dynamics.py); about a quarter of its numpy calls.
     """
-    key = id(vehicle)
-    entry = _SINGLE.get(key)
-    if entry is None or entry[0]() is not vehicle:
-        entry = (weakref.ref(vehicle, lambda _, k=key: _SINGLE.pop(k, None)), _single_data(vehicle))
-        _SINGLE[key] = entry
-    data = entry[1]
+    data = _per_vehicle(_SINGLE, vehicle, _single_data)
     if data is None:
         return state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]
     CK, B, cd, moments_t, eps, a_per_rpm, k, c1, cd0, idx, n_mono, ns = data

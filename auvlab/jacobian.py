@@ -35,7 +35,16 @@ import numpy as np
 
 from ._validation import as_vector
 from .conventions import INPUTS, N_INPUTS, N_STATES, STATES, StateIdx
-from .dynamics import _MONO_I, _MONO_J, _MONO_K, _MONOMIALS, _SIGNALS, _compiled, check_vehicle
+from .dynamics import (
+    _MONO_I,
+    _MONO_J,
+    _MONO_K,
+    _MONOMIALS,
+    _SIGNALS,
+    _compiled,
+    _per_vehicle,
+    check_vehicle,
+)
 from .exceptions import NonFiniteError
 from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
 from .vehicles.npsauv import NPSAUV, _strips
@@ -193,12 +202,7 @@ _DATA: dict[int, tuple[weakref.ref, tuple | None]] = {}
 
 
 def _data(vehicle: NPSAUV) -> tuple | None:
-    key = id(vehicle)
-    entry = _DATA.get(key)
-    if entry is None or entry[0]() is not vehicle:
-        entry = (weakref.ref(vehicle, lambda _, k=key: _DATA.pop(k, None)), _build(vehicle))
-        _DATA[key] = entry
-    return entry[1]
+    return _per_vehicle(_DATA, vehicle, _build)
 
 
 @lru_cache(maxsize=16)

@@ -220,18 +220,22 @@ def test_n_and_stern_plane_control_speed_and_pitch(trim_model: AffineModel) -> N
     assert np.abs(lin.B[lat, n_col]).max() < 1e-3 * abs(lin.B[auv.StateIdx.U, n_col])
 
 
+def off_trim_points(rng: np.random.Generator, n: int):
+    """n random (x, u) away from trim: forward speed, roll/pitch, rates, a plane, the propeller."""
+    for _ in range(n):
+        x = auv.state_vector(u=rng.uniform(0.3, 2.0), z=10.0)
+        x[3:5] = rng.uniform(-0.4, 0.4, 2)
+        x[7:] = rng.uniform(-0.1, 0.1, 5)
+        yield x, auv.input_vector(delta_s=rng.uniform(-0.3, 0.3), n=rng.uniform(300, 1500))
+
+
 def test_the_controllers_jacobian_path_equals_linearize():
     """MPCController.step differentiates through a private path (no re-validation, the drift
     from the same batch call): it must give linearize's A and B, and its drift to round-off."""
     from auvlab.linearize import _vehicle_jacobian
 
-    rng = np.random.default_rng(5)
     for vehicle in (auv.NPSAUV(), auv.NPSAUV("mss")):
-        for _ in range(5):
-            x = auv.state_vector(u=rng.uniform(0.3, 2.0), z=10.0)
-            x[3:5] = rng.uniform(-0.4, 0.4, 2)
-            x[7:] = rng.uniform(-0.1, 0.1, 5)
-            u = auv.input_vector(delta_s=rng.uniform(-0.3, 0.3), n=rng.uniform(300, 1500))
+        for x, u in off_trim_points(np.random.default_rng(5), 5):
             ref = auv.linearize(vehicle, x, u, inputs=["n", "delta_s"])
             A, B, drift = _vehicle_jacobian(vehicle, x, u, (4, 1))
             np.testing.assert_array_equal(A, ref.A)
@@ -242,13 +246,8 @@ def test_the_controllers_jacobian_path_equals_linearize():
 def test_analytic_method_agrees_with_central_differences():
     """method="analytic" (the controller's path) against linearize's own central differences:
     they differ by the O(h²) truncation of the differences only."""
-    rng = np.random.default_rng(11)
     for vehicle in (auv.NPSAUV(), auv.NPSAUV("mss")):
-        for _ in range(4):
-            x = auv.state_vector(u=rng.uniform(0.3, 2.0), z=10.0)
-            x[3:5] = rng.uniform(-0.4, 0.4, 2)
-            x[7:] = rng.uniform(-0.1, 0.1, 5)
-            u = auv.input_vector(delta_s=rng.uniform(-0.3, 0.3), n=rng.uniform(300, 1500))
+        for x, u in off_trim_points(np.random.default_rng(11), 4):
             exact = auv.linearize(vehicle, x, u, inputs=["n", "delta_s"], method="analytic")
             fd = auv.linearize(vehicle, x, u, inputs=["n", "delta_s"])
             for got, ref in ((exact.A, fd.A), (exact.B, fd.B)):
