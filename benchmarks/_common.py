@@ -213,3 +213,20 @@ def table(header: Sequence[str], rows: Iterable[Sequence[object]]) -> str:
 def goal(ok: bool) -> str:
     """'met' / 'not met' for a goal line (reported, never asserted)."""
     return "met" if ok else "**not met**"
+
+
+def run_alone(doc: str | None, run: Callable[[bool], list[Section]]) -> None:
+    """``python benchmarks/bench_X.py [--quick]``: one part, printed, on one BLAS thread."""
+    import argparse
+    import warnings
+
+    from threadpoolctl import threadpool_limits
+
+    ap = argparse.ArgumentParser(description=(doc or "").splitlines()[0] if doc else None)
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args()
+    warnings.simplefilter("ignore")  # solver chatter, as in run_all.py
+    preload()
+    with threadpool_limits(1):
+        for sec in run(args.quick):
+            print(f"## {sec.title}\n\n{sec.body}\n")

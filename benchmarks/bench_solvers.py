@@ -441,16 +441,4 @@ def run(quick: bool = False) -> list[C.Section]:
 
 
 if __name__ == "__main__":
-    import argparse
-    import warnings
-
-    from threadpoolctl import threadpool_limits
-
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true")
-    args = ap.parse_args()
-    warnings.simplefilter("ignore")
-    C.preload()
-    with threadpool_limits(1):
-        for sec in run(args.quick):
-            print(f"## {sec.title}\n\n{sec.body}\n")
+    C.run_alone(__doc__, run)
