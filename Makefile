@@ -81,6 +81,7 @@ notebooks: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python scripts/execute_notebooks.py $(NB)
 
 bench: $(STAMP)
+	$(BIN)/python -m pip install -q -e ".[dev,bench]" $(PIN)
 	$(BIN)/python benchmarks/run_all.py
 
 # Base + every extra, resolved for every platform and Python >= 3.10 (one pin per Python version
