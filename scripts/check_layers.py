@@ -40,6 +40,7 @@ LAYERS: list[list[str]] = [
     ["mpc"],
     ["qp", "qp_builder", "qp_solver", "qp_polish", "receding_horizon", "mpc_arguments"],
     ["simulate"],
+    ["nonlinear"],
     ["plotting"],
     ["paper"],
     ["grading"],
@@ -74,6 +75,7 @@ SUBLAYERS: dict[str, list[list[str]]] = {
         ["offset_free"],
     ],
     "mpc.solvers": [["polish"], ["proxqp", "exact", "crosscheck"], ["solver"]],
+    "nonlinear": [["backend"], ["model"], ["controller"], ["time_optimal"]],
 }
 """Layers inside subpackages (names relative to the subpackage)."""
 

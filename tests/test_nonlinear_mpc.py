@@ -1,0 +1,106 @@
+"""The nonlinear MPC: IPOPT status at every step, Table 2 limits, agreement with the linear MPC.
+
+:class:`auvlab.nonlinear.NonlinearMPC` solves the linear MPC's problem (same cost, limits, Δt,
+horizons) on the nonlinear model. Near a trim, with a tiny reference step, the two problems
+differ only at second order in the step, so their first moves must agree, and the disagreement
+must shrink with the step; on a short closed loop from the paper's start every step must be
+solved and every Table 2 limit must hold.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import auvlab as auv
+from auvlab.paper import PaperScenario, summarize
+
+pytest.importorskip("casadi")
+from auvlab.nonlinear import NonlinearMPC
+
+SCENARIO = PaperScenario()
+
+
+@pytest.fixture(scope="module")
+def nmpc10():
+    return NonlinearMPC.from_scenario(SCENARIO, Np=10)
+
+
+def test_short_closed_loop_is_solved_at_every_step_within_table_2(nmpc10):
+    nmpc10.reset()
+    x0, u0 = SCENARIO.initial_condition()
+    res = auv.simulate_closed_loop(nmpc10, x0, u0, 5.0)
+    assert [i.status for i in res.info] == ["solved"] * 20
+    assert all(i.success and i.fallback is None for i in res.info)
+    viol = summarize(res, SCENARIO)["violations"]
+    assert set(viol) >= {"n_bounds", "n_rate", "delta_s_bounds", "delta_s_rate"}
+    assert all(v <= 1e-6 for v in viol.values()), viol
+    dn = np.diff(np.concatenate([[u0[4]], res.input("n")]))
+    assert np.all(dn > 0.0)  # the propeller runs up (within its 10 RPM per step)
+    assert res.state("u")[-1] > x0[auv.StateIdx.U]
+    info = res.info[-1]
+    assert info.predicted_states.shape == (12, 10) and info.planned_inputs.shape == (2, 10)
+    assert info.max_violation < 1e-6 and np.isfinite(info.cost)
+
+
+def first_moves(nmpc, step):
+    """First moves (Δn, Δδs) of the linear and the nonlinear MPC from trim, speed ref 1 + step."""
+    x1, u1 = auv.trim(speed=1.0, depth=10.0)
+    ref = SCENARIO.reference()
+    ref[auv.StateIdx.U] = 1.0 + step
+    lin = SCENARIO.controller(nmpc.Np)
+    lin.set_reference(ref)
+    nmpc.set_reference(ref)
+    nmpc.reset()
+    try:
+        ul, il = lin.step(x1, u1)
+        un, inf = nmpc.step(x1, u1)
+    finally:
+        nmpc.set_reference(SCENARIO.reference())
+    assert il.status == "solved" and inf.status == "solved"
+    idx = [auv.INPUTS.index("n"), auv.INPUTS.index("delta_s")]
+    return (ul - u1)[idx], (un - u1)[idx]
+
+
+def test_first_move_agrees_with_the_linear_mpc_near_trim(nmpc10):
+    """Same cost and limits: at a 1 mm/s step (moves far inside the rate limits) the first moves
+    agree to 1e-3 (propeller) and 1e-2 (stern plane) of their size; at a 10 mm/s step the
+    disagreement is about ten times larger — the second-order term of the nonlinear model."""
+    lin_s, nl_s = first_moves(nmpc10, 1e-3)
+    rel_small = np.abs(nl_s - lin_s) / np.abs(lin_s)
+    assert np.all(np.abs(lin_s) < [10.0, math.radians(1.0)])  # no rate limit active
+    assert rel_small[0] < 1e-3 and rel_small[1] < 1e-2, rel_small
+    lin_b, nl_b = first_moves(nmpc10, 1e-2)
+    rel_big = np.abs(nl_b - lin_b) / np.abs(lin_b)
+    assert np.all(rel_big > 5.0 * rel_small), (rel_small, rel_big)
+
+
+def test_failure_holds_the_previous_input_and_reports_the_status():
+    nmpc = NonlinearMPC.from_scenario(SCENARIO, Np=5, ipopt_options={"max_iter": 1})
+    x0, u0 = SCENARIO.initial_condition()
+    u, info = nmpc.step(x0, u0)
+    assert info.status == "maximum_iterations_exceeded"
+    assert info.solver_status == "Maximum_Iterations_Exceeded"
+    assert not info.success and info.fallback == "hold"
+    assert np.array_equal(u, u0) and math.isnan(info.cost)
+
+
+def test_bad_arguments_are_named():
+    with pytest.raises(auv.ConfigurationError, match="P"):
+        NonlinearMPC.from_scenario(SCENARIO, Np=5, terminal="dare")
+    with pytest.raises(auv.ConfigurationError, match="scenario"):
+        NonlinearMPC.from_scenario("paper", Np=5)
+    with pytest.raises(auv.ConfigurationError, match="controller"):
+        NonlinearMPC.from_controller(object())
+    with pytest.raises(auv.ConfigurationError, match="substeps"):
+        NonlinearMPC.from_scenario(SCENARIO, Np=5, substeps=0)
+    with pytest.raises(auv.ConfigurationError, match="Np"):
+        NonlinearMPC.from_scenario(SCENARIO, Np=0)
+
+
+def test_step_checks_its_arguments(nmpc10):
+    x0, u0 = SCENARIO.initial_condition()
+    with pytest.raises(auv.DimensionError, match="x"):
+        nmpc10.step(x0[:5], u0)
+    with pytest.raises(auv.NonFiniteError, match="u_prev"):
+        nmpc10.step(x0, np.full(5, np.nan))
