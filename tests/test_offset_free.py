@@ -211,6 +211,27 @@ def test_target_with_active_limit_matches_other_qp_solver(rng):
         np.testing.assert_allclose(np.r_[t.x_s, t.u_s], v, atol=1e-6)
 
 
+def test_target_with_a_tiny_state_weight_is_not_reported_unreachable():
+    """W ≈ 0 (only the input preference counts): a feasible target with active limits is found.
+
+    DAQP returns no answer for this QP (Hessian condition ~1e9), which was once reported as
+    "unreachable"; the answer is checked against Clarabel (an interior-point solver).
+    """
+    F = np.array([[0.7, 0.2, 0.0], [0.0, 0.6, 0.1], [0.1, 0.0, 0.5]])
+    G = np.array([[0.3, 0.1, 0.0], [0.0, 0.2, 0.1], [0.1, 0.0, 0.4]])
+    h = 0.25 * np.array([0.2, -0.1, 0.0])
+    lo, hi, u_ref = np.array([-0.4, -2.0, -2.0]), np.array([2.0, 0.3, 2.0]), [0.0, 0.5, 0.0]
+    kw = dict(tracked=[0, 2], reference=[1.0, -0.5], u_min=lo, u_max=hi, W=np.zeros(3))
+    t = steady_state_target(F, G, h, np.zeros(3), np.zeros(3), u_ref=u_ref, R_s=np.ones(3), **kw)
+    assert t.status == "optimal"
+    # min |u - u_ref|^2 over u with the stationary x = (I - F)^-1 (G u + h) on the references
+    S = np.linalg.inv(np.eye(3) - F)
+    M, b = (S @ G)[[0, 2]], np.array([1.0, -0.5]) - (S @ h)[[0, 2]]
+    u = qpsolvers.solve_qp(np.eye(3), -np.array(u_ref), A=M, b=b, lb=lo, ub=hi, solver="clarabel")
+    np.testing.assert_allclose(t.u_s, u, atol=1e-7)
+    assert t.active.tolist() == [0, 1, 0]
+
+
 def test_target_bad_arguments_name_the_argument():
     F, G = np.eye(2) * 0.5, np.ones((2, 1))
     with pytest.raises(auv.ConfigurationError, match="tracked"):

@@ -260,27 +260,27 @@ def _equality_qp(H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray) -> 
 def _bounded_qp(
     H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.ndarray, ub: np.ndarray
 ) -> np.ndarray | None:
-    """The bounded QP by DAQP through qpsolvers (exact active set); None when infeasible."""
+    """The bounded QP by DAQP, else quadprog (both exact active set); None when infeasible.
+
+    DAQP alone is not enough: with a preference weight W near zero (the Hessian's condition
+    number ~1e9) it returns no answer for a feasible problem, which would be reported as an
+    unreachable target; quadprog (Goldfarb–Idnani) solves the same QP.
+    """
     import qpsolvers
 
-    try:
-        v = qpsolvers.solve_qp(
-            H,
-            g,
-            A=A,
-            b=b,
-            lb=np.where(np.isfinite(lb), lb, -1e20),
-            ub=np.where(np.isfinite(ub), ub, 1e20),
-            solver="daqp",
-        )
-    except Exception as exc:  # qpsolvers' and the backend's errors become ours
-        raise SolverError(f"steady_state_target: DAQP failed ({type(exc).__name__})") from None
-    if v is None:
-        return None
-    res = float(np.abs(A @ v - b).max(initial=0.0))
-    if res > 1e-7 * max(1.0, float(np.abs(b).max(initial=0.0))):
-        return None
-    return np.asarray(v, dtype=float)
+    lo = np.where(np.isfinite(lb), lb, -1e20)
+    hi = np.where(np.isfinite(ub), ub, 1e20)
+    scale = 1e-7 * max(1.0, float(np.abs(b).max(initial=0.0)))
+    for solver in ("daqp", "quadprog"):
+        try:
+            v = qpsolvers.solve_qp(H, g, A=A, b=b, lb=lo, ub=hi, solver=solver)
+        except Exception as exc:  # qpsolvers' and the backend's errors become ours
+            raise SolverError(
+                f"steady_state_target: {solver} failed ({type(exc).__name__})"
+            ) from None
+        if v is not None and float(np.abs(A @ v - b).max(initial=0.0)) <= scale:
+            return np.asarray(v, dtype=float)
+    return None
 
 
 # ---------------------------------------------------------------------------------------------
