@@ -91,7 +91,7 @@ from .vehicles import (
 )
 
 if TYPE_CHECKING:
-    from . import grading, plotting
+    from . import estimation, grading, plotting
 
 # The modules whose names are now functions of the package (auvlab.linearize is the function):
 # their old import paths (``from auvlab.linearize import linearize``) name the renamed modules.
@@ -101,8 +101,8 @@ for _old, _new in (("linearize", linearization), ("discretize", discretization),
 
 
 def __getattr__(name: str) -> Any:
-    """``auvlab.plotting`` and ``auvlab.grading``, imported on first use (matplotlib, pytest)."""
-    if name in ("plotting", "grading"):
+    """``auvlab.plotting``, ``.grading`` (matplotlib, pytest), ``.estimation``: on first use."""
+    if name in ("plotting", "grading", "estimation"):
         import importlib
 
         return importlib.import_module(f".{name}", __name__)
@@ -150,6 +150,7 @@ __all__ = [
     "crossflow_forces",
     "current_plant",
     "discretize",
+    "estimation",
     "euler_discretize",
     "euler_rate_matrix",
     "exceptions",
