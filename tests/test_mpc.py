@@ -339,8 +339,12 @@ def test_default_solver_has_the_exact_fallback_and_reports_it(paper_start):
     x0, u0 = paper_start
     mpc = paper_controller(5)
     assert mpc.solver.fallback == ("daqp", "quadprog")
-    _, info = mpc.step(x0, u0)
-    assert info.success and info.qp_solver == "proxsuite"
+    u1, info = mpc.step(x0, u0)  # the first QP of a run: DAQP, seeding ProxQP's workspace
+    assert info.success and (info.qp_solver, info.qp_route) == ("daqp", "cold_start")
+    _, info = mpc.step(x0, u1)  # then ProxQP, warm
+    assert info.success and (info.qp_solver, info.qp_route) == ("proxsuite", "proxsuite")
+    mpc.reset()  # after a reset: the exact cold route again
+    assert mpc.step(x0, u0)[1].qp_route == "cold_start"
     # A solver that always stops early: the fallback answers, the step still succeeds.
     from auvlab.qp_solver import QPSolver
 

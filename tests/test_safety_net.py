@@ -127,10 +127,13 @@ def test_bad_solver_answer_later_applies_the_shifted_plan(fault, monkeypatch):
 
 def test_proxsuite_raising_falls_back_to_the_exact_solver(monkeypatch):
     """An exception from ProxSuite itself does not abort the run: DAQP answers."""
-    monkeypatch.setattr(proxqp_module.ProxQP, "solve", raising(RuntimeError("proxsuite exploded")))
     ctrl = mpc()
-    u, info = ctrl.step(X0, U0)
+    _, first = ctrl.step(X0, U0)  # the cold first QP: DAQP, which seeds ProxQP's workspace
+    assert first.qp_route == "cold_start" and first.qp_solver == "daqp"
+    monkeypatch.setattr(proxqp_module.ProxQP, "solve", raising(RuntimeError("proxsuite exploded")))
+    u, info = ctrl.step(X0, U0)  # warm: ProxQP is called, raises, DAQP answers
     assert info.success and info.fallback is None and info.qp_solver == "daqp"
+    assert info.qp_route == "fallback"
     assert info.error == "RuntimeError: proxsuite exploded"
     reference = mpc(solver="daqp").step(X0, U0)[0]  # the same QP solved by DAQP alone
     np.testing.assert_allclose(u, reference, rtol=0, atol=1e-8 * N_RATE)
@@ -139,7 +142,7 @@ def test_proxsuite_raising_falls_back_to_the_exact_solver(monkeypatch):
 
 def test_every_backend_raising_ends_in_hold(monkeypatch):
     monkeypatch.setattr(proxqp_module.ProxQP, "solve", raising(RuntimeError("proxqp down")))
-    monkeypatch.setattr(solver_module, "solve_exact", raising(OSError("no daqp library")))
+    monkeypatch.setattr(solver_module, "solve_exact_dual", raising(OSError("no daqp library")))
     ctrl = mpc()
     u, info = ctrl.step(X0, U0)
     assert info.status == "error" and info.fallback == "hold"
@@ -165,10 +168,11 @@ def test_proxsuite_nan_answer_reported_solved_goes_to_the_fallback(monkeypatch):
         z, _status, iters, polished = real(self, qp)
         return np.full_like(z, np.nan), "solved", iters, polished
 
-    monkeypatch.setattr(proxqp_module.ProxQP, "solve", nan_solved)
     ctrl = mpc()
+    ctrl.step(X0, U0)  # the cold first QP (DAQP); the next one is ProxQP's
+    monkeypatch.setattr(proxqp_module.ProxQP, "solve", nan_solved)
     u, info = ctrl.step(X0, U0)
-    assert info.success and info.qp_solver == "daqp"
+    assert info.success and info.qp_solver == "daqp" and info.qp_route == "fallback"
     assert_within_limits(u, U0)
 
 
@@ -249,7 +253,7 @@ def test_closed_loop_with_a_flaky_solver_never_applies_a_bad_input(monkeypatch):
 def test_summary_of_a_run_failing_at_the_first_step_is_strict_json(monkeypatch, tmp_path):
     """A failure at step 0 used to write "max_slack": NaN (not JSON) into summary.json."""
     monkeypatch.setattr(proxqp_module.ProxQP, "solve", raising(RuntimeError("down")))
-    monkeypatch.setattr(solver_module, "solve_exact", raising(RuntimeError("down too")))
+    monkeypatch.setattr(solver_module, "solve_exact_dual", raising(RuntimeError("down too")))
     run = auv.paper.run(horizons=(5,), t_final=1.0)
     s = run.summary[5]
     assert s["qp_failures"] == 4 and s["fallbacks"] == {"shifted_plan": 0, "hold": 4}

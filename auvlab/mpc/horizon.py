@@ -48,19 +48,23 @@ def default_solver(solver: str | QPSolver) -> QPSolver:
     """The controllers' solver: a QPSolver as given, or one built from a backend name.
 
     ``"proxsuite"`` is ProxQP with ``polish="auto"``, a small iteration budget (30 outer × 10 inner
-    iterations) and the exact fallbacks DAQP then quadprog (:class:`~auvlab.mpc.solvers.QPSolver`;
-    why: ``docs/design/solver.md``). Any other name is used alone.
+    iterations), the exact fallbacks DAQP then quadprog, and DAQP for the cold QPs (the first of
+    a run, after :meth:`reset` or after a failure), whose answer seeds ProxQP's workspace
+    (``cold_start="daqp"``, :class:`~auvlab.mpc.solvers.QPSolver`; why:
+    ``docs/design/solver.md``). Any other name is used alone.
 
     Examples
     --------
     >>> s = default_solver("proxsuite")
-    >>> s.fallback, s.max_iter, default_solver("daqp").fallback
-    (('daqp', 'quadprog'), 30, ())
+    >>> s.fallback, s.cold_start, s.max_iter, default_solver("daqp").fallback
+    (('daqp', 'quadprog'), 'daqp', 30, ())
     """
     if isinstance(solver, QPSolver):
         return solver
     if solver == "proxsuite":
-        return QPSolver(solver, max_iter=30, max_iter_in=10, fallback=("daqp", "quadprog"))
+        return QPSolver(
+            solver, max_iter=30, max_iter_in=10, fallback=("daqp", "quadprog"), cold_start="daqp"
+        )
     return QPSolver(solver)
 
 
@@ -275,6 +279,7 @@ class RecedingHorizon:
             planned_inputs=U,
             terminal=terminal,
             qp_solver=res.solver,
+            qp_route=getattr(res, "route", "proxsuite"),
             slacks=slacks,
             penalty_margin=margin,
             penalty_exact=exact,

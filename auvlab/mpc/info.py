@@ -123,6 +123,10 @@ class StepInfo:
     qp_solver : str
         Backend whose answer was used: "proxsuite", or the exact fallback ("daqp") when ProxQP
         failed or its answer could not be certified (:class:`~auvlab.mpc.solvers.QPResult`).
+    qp_route : str
+        Which route of the solver answered (:attr:`~auvlab.mpc.solvers.QPResult.route`):
+        "proxsuite", "cold_start" (the exact solver on a QP without a warm ProxQP workspace:
+        the first of a run, after ``reset()`` or after a failure), "fallback" or "qpsolvers".
     target : str or None
         Status of the steady-state target (``"optimal"``, ``"unreachable"``, ``"failed"``,
         :mod:`auvlab.mpc.target`) when the controller computes one (``P="lqr"``), else None.
@@ -161,6 +165,7 @@ class StepInfo:
     penalty_margin: float | None = None
     penalty_exact: bool | None = None
     error: str | None = None
+    qp_route: str = "proxsuite"
 
 
 def _moves(delta_u: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, np.ndarray]:

@@ -61,12 +61,82 @@ class ProxQP:
         import proxsuite
 
         self._pq = proxsuite.proxqp
+        self._backend = proxsuite.proxqp.dense.DenseBackend.PrimalDualLDLT
         self.settings = settings
         self._workspaces: dict[tuple[int, int, int], tuple[Any, np.ndarray | None]] = {}
+        self._failed: set[tuple[int, int, int]] = set()  # sizes whose workspace a failure dropped
 
     def reset(self) -> None:
         """Forget every workspace (the next solve of each size starts cold)."""
         self._workspaces.clear()
+        self._failed.clear()
+
+    @staticmethod
+    def _key(qp: CondensedQP) -> tuple[int, int, int]:
+        """The workspace key of ``qp``: (variables, equality rows, inequality rows)."""
+        n_eq = 0 if qp.A is None else int(qp.A.shape[0])
+        n_in = 0 if qp.G is None else int(qp.G.shape[0])
+        return qp.n, n_eq, n_in
+
+    def has_workspace(self, qp: CondensedQP) -> bool:
+        """Whether a workspace of ``qp``'s size exists (its next solve is warm-started)."""
+        return self._key(qp) in self._workspaces
+
+    def is_fresh(self, qp: CondensedQP) -> bool:
+        """No workspace of this size yet, since :meth:`reset` (nor one a failure dropped)."""
+        key = self._key(qp)
+        return key not in self._workspaces and key not in self._failed
+
+    def _create(self, qp: CondensedQP) -> tuple[Any, np.ndarray | None]:
+        """A new workspace initialised with ``qp`` (``init``; not solved), stored by size."""
+        pq, opt = self._pq, self.settings
+        n, n_eq, n_in = key = self._key(qp)
+        lo = None if qp.G is None else np.full(n_in, -np.inf)  # one-sided rows
+        # The primal-dual factorisation: ProxSuite's automatic choice takes the primal one
+        # (H + Cᵀ C / μ, rebuilt at every change of μ) when there are many more rows than
+        # variables, which was 2-8x slower per iteration at Np = 80-160 (benchmarks/RESULTS.md).
+        ws = pq.dense.QP(n, n_eq, n_in, True, pq.dense.HessianType.Dense, self._backend)
+        st = ws.settings
+        st.eps_abs = opt.eps_abs
+        st.eps_rel = 0.0
+        st.max_iter = opt.max_iter
+        st.max_iter_in = opt.max_iter_in
+        st.check_duality_gap = opt.check_duality_gap
+        # Trap: at the default 1e-4, a feasible soft-bounded QP with a large exact
+        # penalty was declared PRIMAL_INFEASIBLE (3 of 16 test problems).
+        st.eps_primal_inf = opt.eps_infeasible
+        st.eps_dual_inf = opt.eps_infeasible
+        st.verbose = False
+        # Trap: the initial-guess mode must be set BEFORE init (else a segfault).
+        st.initial_guess = (
+            pq.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            if opt.warm_start
+            else pq.InitialGuess.NO_INITIAL_GUESS
+        )
+        ws.init(
+            qp.P, qp.q, qp.A, qp.b, qp.G, lo, qp.h, qp.lb, qp.ub,
+            compute_preconditioner=False,
+        )  # fmt: skip
+        self._workspaces[key] = (ws, lo)
+        return ws, lo
+
+    def seed(self, qp: CondensedQP, z: np.ndarray, lam_in: np.ndarray, lam_box: np.ndarray) -> None:
+        """Make ``qp``'s workspace warm from an exact solution, without running ProxQP.
+
+        The workspace is (re)created with ``init`` on ``qp`` and its results are set to the
+        primal ``z`` and the multipliers (``lam_in`` of the rows ``G z <= h``, ``lam_box`` of
+        the bounds, > 0 where an upper side is active, < 0 for a lower side), so the next
+        :meth:`solve` (``update`` with the next QP, then ``solve`` from the previous result)
+        starts where the exact solver ended. ``solve(x, y, z)`` cannot do this with box
+        constraints: it accepts the row multipliers only, and from ProxSuite's default proximal
+        parameters it ran 200-330 iterations from the exact answer, where a seeded workspace
+        runs as many as a warm one (``docs/solver_notes.md``).
+        """
+        if not self.settings.warm_start or qp.A is not None:
+            return
+        ws, _ = self._create(qp)
+        ws.results.x = np.asarray(z, dtype=float).copy()
+        ws.results.z = np.concatenate([lam_in, lam_box]).astype(float)
 
     def solve(self, qp: CondensedQP) -> tuple[np.ndarray | None, str, int, bool]:
         """Solve ``qp``: (z, status, iterations, polished); a polish that fails is "inaccurate".
@@ -76,37 +146,13 @@ class ProxQP:
         SolverError
             ProxSuite itself raised (bad data it did not accept).
         """
-        pq, opt = self._pq, self.settings
-        n_eq = 0 if qp.A is None else int(qp.A.shape[0])
-        n_in = 0 if qp.G is None else int(qp.G.shape[0])
-        key = (qp.n, n_eq, n_in)
+        opt = self.settings
+        key = self._key(qp)
+        n_eq, n_in = key[1], key[2]
         ws, lo = self._workspaces.get(key, (None, None))
         try:
             if ws is None:
-                lo = None if qp.G is None else np.full(n_in, -np.inf)  # one-sided rows
-                ws = pq.dense.QP(qp.n, n_eq, n_in, True)
-                st = ws.settings
-                st.eps_abs = opt.eps_abs
-                st.eps_rel = 0.0
-                st.max_iter = opt.max_iter
-                st.max_iter_in = opt.max_iter_in
-                st.check_duality_gap = opt.check_duality_gap
-                # Trap: at the default 1e-4, a feasible soft-bounded QP with a large exact
-                # penalty was declared PRIMAL_INFEASIBLE (3 of 16 test problems).
-                st.eps_primal_inf = opt.eps_infeasible
-                st.eps_dual_inf = opt.eps_infeasible
-                st.verbose = False
-                # Trap: the initial-guess mode must be set BEFORE init (else a segfault).
-                st.initial_guess = (
-                    pq.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-                    if opt.warm_start
-                    else pq.InitialGuess.NO_INITIAL_GUESS
-                )
-                ws.init(
-                    qp.P, qp.q, qp.A, qp.b, qp.G, lo, qp.h, qp.lb, qp.ub,
-                    compute_preconditioner=False,
-                )  # fmt: skip
-                self._workspaces[key] = (ws, lo)
+                ws, lo = self._create(qp)
             else:
                 ws.update(
                     qp.P, qp.q, qp.A, qp.b, qp.G, lo, qp.h, qp.lb, qp.ub,
@@ -115,6 +161,7 @@ class ProxQP:
             ws.solve()
         except (ValueError, RuntimeError, TypeError) as exc:  # pragma: no cover - defensive
             self._workspaces.pop(key, None)
+            self._failed.add(key)
             raise SolverError(f"proxsuite: solve failed with {exc}") from exc
         info = ws.results.info
         status = PROXSUITE_STATUS.get(info.status.name, "error")
@@ -133,4 +180,7 @@ class ProxQP:
                 z, polished = zp, True
         if status != "solved":
             self._workspaces.pop(key, None)
+            self._failed.add(key)
+        else:
+            self._failed.discard(key)
         return z, status, int(info.iter), polished

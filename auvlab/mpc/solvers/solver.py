@@ -36,7 +36,7 @@ from ..._validation import check_int, check_positive
 from ...exceptions import ConfigurationError
 from ..qp import CondensedQP
 from .crosscheck import solve_qpsolvers
-from .exact import EXACT_BACKENDS, solve_exact
+from .exact import EXACT_BACKENDS, solve_exact_dual
 from .proxqp import ProxQP
 
 __all__ = ["QPResult", "QPSolver"]
@@ -81,6 +81,10 @@ class QPResult:
     error : str or None
         ``"TypeName: message"`` of an exception a backend raised (ProxSuite itself included),
         which :meth:`QPSolver.solve` turned into the status "error" (None when nothing raised).
+    route : str
+        Which route answered: "proxsuite" (ProxQP, warm or cold), "cold_start" (the exact
+        ``cold_start`` solver, because ProxQP had no warm workspace for this size), "fallback"
+        (an exact fallback after ProxQP failed), or "qpsolvers" (a cross-check backend).
     """
 
     z: np.ndarray
@@ -96,6 +100,7 @@ class QPResult:
     polished: bool = False
     primary_status: str | None = None
     error: str | None = None
+    route: str = "proxsuite"
 
 
 class QPSolver:
@@ -136,6 +141,17 @@ class QPSolver:
     fallback : str, sequence of str, or None, default None
         Exact active-set qpsolvers backends ("daqp", "quadprog"), tried in order when ProxQP
         fails or its answer does not certify (the controllers use ("daqp", "quadprog")).
+    cold_start : str or None, default None
+        An exact active-set backend ("daqp" or "quadprog") that answers a QP for which ProxQP
+        has never had a workspace for this size (the first QP of a run, and after :meth:`reset`)
+        and seeds the workspace with its solution and multipliers (``ProxQP.seed``), so that
+        ProxQP's cold path is not run at full cost (on the paper's loop, 90-330 iterations,
+        0.04-7 s at Np = 40-160). After a ProxQP failure the workspace is dropped and the next
+        QP is solved by ProxQP from scratch as without this option: seeding after failures let
+        ProxQP answer ill-conditioned QPs that it otherwise left to the fallback, with moves
+        1e-6 to 1e-5 of a rate limit away from DAQP's (``docs/design/solver.md``). Falls through
+        to ProxQP when the exact solver fails. The controllers use "daqp"
+        (:func:`~auvlab.mpc.horizon.default_solver`); ignored without ``warm_start``.
     **solver_options
         Extra keyword arguments for the qpsolvers backend (override auvlab's tight defaults).
 
@@ -169,6 +185,7 @@ class QPSolver:
         polish: bool | str = "auto",
         polish_gap: float = 1e-6,
         fallback: str | Sequence[str] | None = None,
+        cold_start: str | None = None,
         **solver_options: object,
     ) -> None:
         if not isinstance(solver, str):
@@ -218,6 +235,12 @@ class QPSolver:
                     f"{installed}, got {fallback!r}"
                 )
         self.fallback: tuple[str, ...] = chain
+        if cold_start is not None and cold_start not in installed:
+            raise ConfigurationError(
+                f"cold_start: expected None or an installed exact active-set backend from "
+                f"{installed}, got {cold_start!r}"
+            )
+        self.cold_start: str | None = cold_start
 
     def reset(self) -> None:
         """Forget every ProxQP workspace (the next solve of each size starts cold)."""
@@ -243,34 +266,54 @@ class QPSolver:
         error: str | None = None
         used = self.solver
         iters: int | None = None
+        route = "proxsuite"
         # Any exception of a backend (ProxSuite's own included) is a failed solve, so that the
         # exact fallbacks, and then the controller's shifted plan or hold, still get their turn.
         if self._proxqp is not None:
-            try:
-                z, status, iters, polished = self._proxqp.solve(qp)
-            except Exception as exc:
-                z, status, error = None, "error", f"{type(exc).__name__}: {exc}"
-            z, status, viol = self._checked(qp, z, status)
+            answered = False
+            if (
+                self.cold_start is not None
+                and self.warm_start
+                and qp.A is None
+                and self._proxqp.is_fresh(qp)
+            ):
+                try:
+                    zc, sc, vc = self._exact(qp, self.cold_start, seed=True)
+                except Exception as exc:  # ProxQP gets its turn
+                    sc, error = "error", f"{self.cold_start}: {type(exc).__name__}: {exc}"
+                if sc == "solved":
+                    answered, used, route, z, status, viol = (
+                        True, self.cold_start, "cold_start", zc, sc, vc,
+                    )  # fmt: skip
+            if not answered:
+                zp: np.ndarray | None
+                try:
+                    zp, status, iters, polished = self._proxqp.solve(qp)
+                except Exception as exc:
+                    zp, status, error = None, "error", f"{type(exc).__name__}: {exc}"
+                z, status, viol = self._checked(qp, zp, status)
             if status != "solved" and self.fallback:
                 for name in self.fallback:
                     try:
-                        zf, sf = solve_exact(qp, name)
+                        zf, sf, vf = self._exact(qp, name, seed=False)
                     except Exception as exc:
                         error = error or f"{name}: {type(exc).__name__}: {exc}"
                         continue
-                    zf, sf, vf = self._checked(qp, zf, sf)
                     if sf == "solved":
                         primary, used, z, status, viol = status, name, zf, sf, vf
+                        route = "fallback"
                         break
                 # else: no backend has a solution (an infeasible QP): ProxQP's status stands
         else:
+            route = "qpsolvers"
+            zq: np.ndarray | None
             try:
-                z, status, iters = solve_qpsolvers(
+                zq, status, iters = solve_qpsolvers(
                     self._qpsolvers, qp, self.solver, self.solver_options
                 )
             except Exception as exc:
-                z, status, error = None, "error", f"{type(exc).__name__}: {exc}"
-            z, status, viol = self._checked(qp, z, status)
+                zq, status, error = None, "error", f"{type(exc).__name__}: {exc}"
+            z, status, viol = self._checked(qp, zq, status)
         finite = viol < np.inf
         t = time.perf_counter() - t0
         return QPResult(
@@ -287,7 +330,22 @@ class QPSolver:
             polished=polished and primary is None,
             primary_status=primary,
             error=error,
+            route=route,
         )
+
+    def _exact(self, qp: CondensedQP, name: str, *, seed: bool) -> tuple[np.ndarray, str, float]:
+        """Solve ``qp`` with the exact backend ``name`` (checked); with ``seed``, seed ProxQP.
+
+        Raises what the backend raises (the callers turn it into a status).
+        """
+        zf, sf, duals = solve_exact_dual(qp, name)
+        zf, sf, vf = self._checked(qp, zf, sf)
+        if seed and sf == "solved" and duals is not None and self._proxqp is not None:
+            try:
+                self._proxqp.seed(qp, zf, *duals)
+            except Exception:  # a workspace that cannot be made: the next solve starts cold
+                self._proxqp.reset()
+        return zf, sf, vf
 
     def _checked(
         self, qp: CondensedQP, z: np.ndarray | None, status: str
