@@ -65,7 +65,7 @@ FOUNDATION = {"exceptions", "_validation", "_version", "_output"}
 
 SUBLAYERS: dict[str, list[list[str]]] = {
     "mpc": [
-        ["problem", "target", "terminal"],
+        ["problem", "target", "terminal", "threads"],
         ["qp"],
         ["solvers", "penalty"],
         ["info"],

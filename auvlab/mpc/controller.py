@@ -55,6 +55,7 @@ from .qp import CondensedQPBuilder
 from .solvers import QPSolver
 from .target import SteadyStateTarget, SteadyStateTracker, steady_state_target
 from .terminal import cost_relevant_states
+from .threads import BlasThreads
 
 if TYPE_CHECKING:
     from typing_extensions import Unpack
@@ -84,10 +85,25 @@ def _check_weight_size(value: object, name: str, names: Sequence[str]) -> None:
 class _Controller:
     """What both controllers expose of the receding-horizon step they hold (``horizon``)."""
 
+    blas_threads: int | None = 1
+    """BLAS/OpenMP threads during :meth:`step` (set on the instance; None: leave them as they
+    are). The limit is entered and left around every step, for a few microseconds
+    (:class:`~auvlab.mpc.threads.BlasThreads`): the caller's own thread count is unchanged
+    between steps, and a loop outside :func:`~auvlab.simulate.simulate_closed_loop` is as fast
+    as one inside it."""
+
     def __init__(self, horizon: RecedingHorizon) -> None:
         self.horizon = horizon
+        self._threads: BlasThreads | None = None
         p = horizon.problem
         self.Np, self.Nc, self.nx, self.nu = p.Np, p.Nc, p.nx, p.nu
+
+    def _blas(self) -> BlasThreads:
+        """The thread limit of this controller (made once, rebuilt if ``blas_threads`` changed)."""
+        n = int(self.blas_threads or 1)
+        if self._threads is None or self._threads.n != n:
+            self._threads = BlasThreads(n)
+        return self._threads
 
     @property
     def builder(self) -> CondensedQPBuilder:
@@ -247,6 +263,13 @@ class LinearMPC(_Controller):
             Input to apply, ``u_prev + Δu_0``.
         info : StepInfo
         """
+        if self.blas_threads is None:
+            return self._step(x, u_prev)
+        with self._blas():
+            return self._step(x, u_prev)
+
+    def _step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
+        """:meth:`step` without the thread limit."""
         t0 = time.perf_counter()
         xv = as_vector(x, "x", self.nx)
         up = as_vector(u_prev, "u_prev", self.nu)
@@ -536,7 +559,19 @@ class MPCController(_Controller):
             u_{k−1} with the controlled inputs moved by Δu_0; always within the hard input and
             rate limits.
         info : StepInfo
+
+        Notes
+        -----
+        The step runs with ``blas_threads`` BLAS threads (default 1) and restores the caller's
+        count when it returns (:class:`~auvlab.mpc.threads.BlasThreads`).
         """
+        if self.blas_threads is None:
+            return self._step(x, u_prev)
+        with self._blas():
+            return self._step(x, u_prev)
+
+    def _step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
+        """:meth:`step` without the thread limit."""
         t0 = time.perf_counter()
         xv = as_vector(x, "x", N_STATES, labels=STATES)
         up = as_vector(u_prev, "u_prev", N_INPUTS, labels=INPUTS)
