@@ -95,6 +95,9 @@ class _Controller:
     def __init__(self, horizon: RecedingHorizon) -> None:
         self.horizon = horizon
         self._threads: BlasThreads | None = None
+        # both controllers predict with a time-invariant (F, G) over the horizon: S is
+        # block-Toeplitz, so the builder may build the Hessian from S's first column block
+        horizon.builder.toeplitz = True
         p = horizon.problem
         self.Np, self.Nc, self.nx, self.nu = p.Np, p.Nc, p.nx, p.nu
 

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -370,6 +370,10 @@ class CondensedQPBuilder:
         self._ub = np.concatenate([du_hi / self.scale, np.full(self.n_slack, np.inf)])
         self._j1 = np.repeat(np.arange(1, Nc + 1), nu).astype(float)
         self._u_max_st, self._u_min_st = np.tile(self.u_max, Nc), np.tile(self.u_min, Nc)
+        self.toeplitz = False
+        """True when every S given to :meth:`assemble` is block-Toeplitz (block (i, j) depends on
+        i − j only: a time-invariant prediction, :func:`auvlab.state_prediction`); the
+        controllers set it. The Hessian is then built by :func:`toeplitz_hessian`."""
 
     def first_move_bounds(self, u_prev: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Bounds (lo, hi) (nu,) on the first move Δu_0 from ``u_prev``: rate and input limits.
@@ -477,7 +481,7 @@ class CondensedQPBuilder:
         (nx, nx) terminal weight of this sample or None; otherwise as :meth:`build`.
         """
         Np, nx = self.Np, self.nx
-        n, ndu, scale = self.n, self.n_du, self.scale
+        ndu, scale = self.n_du, self.scale
         if Pm is None:
             w_rows, Qw, Pw, diag, W = self._w_rows, self._Qw, self._Pw, self._diag, self._W
         else:
@@ -493,9 +497,21 @@ class CondensedQPBuilder:
             diag = _is_diag(Qw) and _is_diag(Pw)
             W = _stage_weights(Qw, Pw, Np).reshape(-1) if diag else None
 
+        E = (Xf - ref)[w_rows]  # (Np·k,)
+        if W is not None and self.toeplitz and ndu >= TOEPLITZ_MIN_MOVES:
+            # S is block-Toeplitz (a time-invariant prediction): the Hessian from its first
+            # column block, without forming the weighted rows of S (see toeplitz_hessian).
+            k = w_rows.size // Np
+            nu = self.nu
+            M = S[w_rows, :nu].reshape(Np, k, nu) * self.scale_u
+            Huu = toeplitz_hessian(M, W[:k], W[-k:], self.Nc)
+            WE = E * W
+            v = np.zeros(Np * nx)
+            v[w_rows] = WE
+            gu = (v @ S) * scale
+            return self._finish(Huu, gu, float(E @ WE), S, Xf, up)
         # Weighted rows only, time-major (step, then weighted state); scaled columns.
         Sf = S[w_rows] * scale  # (Np·k, n_du)
-        E = (Xf - ref)[w_rows]  # (Np·k,)
         if W is not None:  # diagonal weights
             WS = Sf * W[:, None]
             WE = E * W
@@ -510,12 +526,23 @@ class CondensedQPBuilder:
             WE2[-1] = Pw @ E2[-1]
             WS, WE = WS3.reshape(Np * k, ndu), WE2.reshape(-1)
         Huu = Sf.T @ WS
+        return self._finish(Huu, Sf.T @ WE, float(E @ WE), S, Xf, up)
+
+    def _finish(
+        self,
+        Huu: np.ndarray,
+        gu: np.ndarray,
+        const: float,
+        S: np.ndarray,
+        Xf: np.ndarray,
+        up: np.ndarray,
+    ) -> CondensedQP:
+        """The QP from ``Sᵀ Q̄ S`` (scaled, ``Huu``), ``Sᵀ Q̄ (X_free − r)`` and the rows."""
+        n, ndu, scale = self.n, self.n_du, self.scale
         if self._R_diag is not None:
             Huu.reshape(-1)[:: ndu + 1] += self._R_diag
         else:
             Huu += self._R_full
-        gu = Sf.T @ WE
-        const = float(E @ WE)
 
         # P_qp = 2·Huu symmetrized: (2 Huu + (2 Huu)ᵀ) / 2 = Huu + Huuᵀ exactly.
         if self.n_slack:
@@ -831,6 +858,85 @@ def state_constraints(
     check_order(lo, hi, "x_min", "x_max")
     rows = _state_rows(Np, nx, idx, lo, hi)
     return rows.lhs(Sm), rows.rhs(Xf)
+
+
+TOEPLITZ_MIN_MOVES = 120
+"""Fewest moves (Nc·nu) from which :class:`CondensedQPBuilder` builds the Hessian of a
+block-Toeplitz S with :func:`toeplitz_hessian` rather than one matrix product: 1.4× faster at
+Nc·nu = 160, 1.7× at 320; 1.4× slower at 80 and below (``benchmarks/RESULTS.md``)."""
+
+
+@lru_cache(maxsize=16)
+def _toeplitz_gather(Nc: int, nu: int) -> np.ndarray:
+    """Flat indices of the (Nc·nu)² Hessian into the blocks Hb[j, d] = H_{j, j+d}."""
+    J = np.arange(Nc)[:, None, None, None]
+    L = np.arange(Nc)[None, None, :, None]
+    a = np.arange(nu)[None, :, None, None]
+    b = np.arange(nu)[None, None, None, :]
+    upper = J <= L
+    jj, dd = np.where(upper, J, L), np.abs(L - J)
+    aa, bb = np.where(upper, a, b), np.where(upper, b, a)
+    idx = ((jj * Nc + dd) * nu + aa) * nu + bb
+    out = np.broadcast_to(idx, (Nc, nu, Nc, nu)).reshape(Nc * nu, Nc * nu).copy()
+    out.flags.writeable = False
+    return out
+
+
+def _block_diagonals(g: np.ndarray, rows: int, Nc: int, nu: int, start: int) -> np.ndarray:
+    """View V[t, d] = block (t, start + t − d) of ``g`` (rows·nu × cols·nu), no copy."""
+    r, c = g.strides
+    return np.lib.stride_tricks.as_strided(
+        g[:, start * nu :], shape=(rows, Nc, nu, nu), strides=(r * nu + c * nu, -c * nu, r, c),
+        writeable=False,
+    )  # fmt: skip
+
+
+def toeplitz_hessian(M: np.ndarray, wQ: np.ndarray, wP: np.ndarray, Nc: int) -> np.ndarray:
+    r"""``Sᵀ W̄ S`` for a block-Toeplitz S from its first column block, with diagonal weights.
+
+    Parameters
+    ----------
+    M : (Np, k, nu) ndarray
+        The blocks M_t (rows of the weighted states) of S's first column: block (i, j) of S is
+        M_{i−j} for i >= j, else 0 (a Δu-prediction of a time-invariant model).
+    wQ, wP : (k,) ndarray
+        Diagonal weights of steps 1 … Np−1 and of step Np.
+    Nc : int
+        Column blocks of S.
+
+    Returns
+    -------
+    (Nc·nu, Nc·nu) ndarray
+
+    Notes
+    -----
+    Block (j, j+d) is :math:`\sum_{t=d}^{N_p-1-j} M_t^T W_{t+j} M_{t-d}`: with the Gram blocks
+    :math:`\Gamma_{t,s} = M_t^T \mathrm{diag}(w_Q) M_s` (one product of Np·nu rows and k columns)
+    it is a cumulative sum, over t, of the block diagonals :math:`\Gamma_{t,t-d}` read at
+    t = Np − 1 − j, plus the terminal step's :math:`M_T^T \mathrm{diag}(w_P - w_Q) M_{T-d}`. This
+    costs O(Np² nu² k + Np Nc nu²) instead of the O(Np k (Nc nu)²) of one matrix product.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> M = rng.standard_normal((4, 2, 1))
+    >>> S = np.zeros((8, 3))
+    >>> for i in range(4):
+    ...     for j in range(min(i + 1, 3)):
+    ...         S[2 * i : 2 * i + 2, j] = M[i - j, :, 0]
+    >>> W = np.array([1.0, 2.0] * 3 + [3.0, 4.0])
+    >>> bool(np.allclose(toeplitz_hessian(M, W[:2], W[-2:], 3), S.T @ (W[:, None] * S)))
+    True
+    """
+    Np, k, nu = M.shape
+    Mt = np.ascontiguousarray(np.swapaxes(M, 1, 2)).reshape(Np * nu, k)  # rows (t, a)
+    g = np.zeros((Np * nu, (Nc + Np) * nu))  # Γ_{t,s} at column block Nc + s; zeros left of it
+    np.matmul(Mt * wQ, Mt.T, out=g[:, Nc * nu :])
+    Hb = np.cumsum(_block_diagonals(g, Np, Nc, nu, Nc), axis=0)[Np - Nc :]
+    gt = np.zeros((Nc * nu, (Nc + Np) * nu))  # the terminal step, rows T = Np−Nc … Np−1
+    np.matmul(Mt[(Np - Nc) * nu :] * (wP - wQ), Mt.T, out=gt[:, Nc * nu :])
+    Hb = (Hb + _block_diagonals(gt, Nc, Nc, nu, Np))[::-1]  # Hb[j] at T = Np−1−j
+    return np.ascontiguousarray(Hb).reshape(-1)[_toeplitz_gather(Nc, nu)]
 
 
 def _is_diag(mat: np.ndarray) -> bool:
