@@ -163,6 +163,12 @@ def _add_paper_parser(subparsers: Any) -> None:
     )
     p.add_argument("--t-final", metavar="S", type=float, help="simulated time in s (240)")
     p.add_argument(
+        "--nc",
+        metavar="N",
+        type=int,
+        help="control horizon: Nc = min(N, Np) for every horizon (default Nc = Np)",
+    )
+    p.add_argument(
         "--q-reading",
         choices=("rates+pitch", "literal", "motions_rotations"),
         help="how the paper's six weights map onto the states (rates+pitch)",
@@ -207,6 +213,7 @@ _FLAG_OF_FIELD = {
     "current": "--current",
     "sensors": "--sensors",
     "seed": "--seed",
+    "control_horizon": "--nc",
 }
 
 
@@ -236,6 +243,10 @@ def _paper_scenario(args: argparse.Namespace) -> Any:
         if not (math.isfinite(args.t_final) and args.t_final > 0):
             raise ConfigurationError(f"--t-final: expected seconds > 0, got {args.t_final:g}")
         changes["t_final"] = args.t_final
+    if getattr(args, "nc", None) is not None:
+        if args.nc < 1:
+            raise ConfigurationError(f"--nc: expected an integer >= 1, got {args.nc}")
+        changes["control_horizon"] = args.nc
     if args.q_reading is not None:
         changes["q_reading"] = args.q_reading
     if args.vehicle_variant is not None:

@@ -137,6 +137,7 @@ class PaperScenario:
     sensors: str = "ideal"
     seed: int = 0
     offset_free: bool = False
+    control_horizon: int | None = None
 
     def __post_init__(self) -> None:
         _check_scenario(self)
@@ -215,6 +216,8 @@ class PaperScenario:
                     f"arguments named after PaperScenario fields: {sorted(names)}"
                 )
             return replace(self, **overrides).controller(Np, Nc)
+        if Nc is None and self.control_horizon is not None:
+            Nc = min(self.control_horizon, Np)  # ``control_horizon`` (CLI --nc), at most Np
         plane = math.radians(self.plane_limit_deg)
         plane_rate = math.radians(self.plane_rate_deg_per_s)
         bounds = {
@@ -270,6 +273,8 @@ def _check_offset_free_fields(sc: PaperScenario) -> None:
     """The fields of the loop from measurements (current, sensors, seed, offset_free)."""
     check_choice(sc.sensors, "sensors", ("ideal", "noisy"))
     check_int(sc.seed, "seed", minimum=0)
+    if sc.control_horizon is not None:
+        check_int(sc.control_horizon, "control_horizon", minimum=1)
     if not isinstance(sc.offset_free, bool):
         raise ConfigurationError(f"offset_free: expected True or False, got {sc.offset_free!r}")
     cur = sc.current
@@ -528,6 +533,10 @@ def summarize(result: ClosedLoopResult, scenario: PaperScenario) -> dict[str, An
         "steps_with_slack": int(sum(i.slack > SLACK_USED for i in infos)),
         "qp_failures": result.qp_failures,
         "fallbacks": result.fallback_counts,
+        "qp_routes": {
+            route: sum(getattr(i, "qp_route", "proxsuite") == route for i in infos)
+            for route in ("proxsuite", "cold_start", "fallback", "qpsolvers")
+        },
         "step_time_median_ms": float(1e3 * np.median(totals)),
         "step_time_max_ms": float(1e3 * np.max(totals)),
         **_tracking_summary(result, scenario),
@@ -797,7 +806,9 @@ def _run_one(
         label=f"Np = {Np}",
         current=list(scenario.current) if any(scenario.current) else None,
     )
-    return res, summarize(res, scenario)
+    summary = summarize(res, scenario)
+    summary["Nc"] = min(scenario.control_horizon or Np, Np)
+    return res, summary
 
 
 def write_outputs(paper_run: PaperRun, out_dir: str | Path) -> list[Path]:
