@@ -24,8 +24,11 @@ import _common as C
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-PARTS = ("step", "solvers", "alternatives", "paper", "offset_free")
-ORDER = ("breakdown", "profile", "scaling", "solvers", "alternatives", "paper", "offset_free")
+PARTS = ("step", "horizons", "solvers", "alternatives", "paper", "offset_free")
+ORDER = (
+    "breakdown", "profile", "scaling", "horizons", "solvers", "alternatives", "paper",
+    "offset_free",
+)  # fmt: skip
 
 
 def _jsonable(obj: Any) -> Any:
@@ -80,6 +83,8 @@ def main(argv: list[str] | None = None) -> int:
                 import bench_alternatives as mod
             elif part == "offset_free":
                 import bench_offset_free as mod
+            elif part == "horizons":
+                import bench_horizons as mod
             else:
                 import bench_paper as mod
             secs = mod.run(args.quick)

@@ -149,17 +149,19 @@ def test_bad_cold_start_name_is_refused():
         QPSolver(cold_start="osqp")
 
 
-def test_paper_loop_at_np40_first_step_cold_then_proxsuite_moves_equal_daqps():
-    """The paper's loop at Np = 40: the first QP by the cold route, almost every other one by
-    ProxQP, and every first move within 1e-6 of the rate limit of DAQP's; after a reset
-    mid-run the cold route again, still exact."""
+@pytest.mark.parametrize("Np", [10, 40])
+def test_paper_loop_first_step_cold_then_proxsuite_moves_equal_daqps(Np):
+    """The paper's loop: the first QP by the cold route, almost every other one by ProxQP, and
+    every first move within 1e-6 of the rate limit of DAQP's (at Np = 10 the first answer from
+    the seeded workspace was 1.5e-6 off before it was polished); after a reset mid-run the cold
+    route again, still exact."""
     from threadpoolctl import threadpool_limits
 
     from auvlab.paper import PaperScenario
     from auvlab.simulate import simulate_closed_loop
 
     sc = PaperScenario()
-    ctrl = sc.controller(40)
+    ctrl = sc.controller(Np)
     log = []
     real = ctrl.solver.solve
 

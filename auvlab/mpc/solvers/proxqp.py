@@ -65,11 +65,13 @@ class ProxQP:
         self.settings = settings
         self._workspaces: dict[tuple[int, int, int], tuple[Any, np.ndarray | None]] = {}
         self._failed: set[tuple[int, int, int]] = set()  # sizes whose workspace a failure dropped
+        self._seeded: set[tuple[int, int, int]] = set()  # seeded, not solved by ProxQP since
 
     def reset(self) -> None:
         """Forget every workspace (the next solve of each size starts cold)."""
         self._workspaces.clear()
         self._failed.clear()
+        self._seeded.clear()
 
     @staticmethod
     def _key(qp: CondensedQP) -> tuple[int, int, int]:
@@ -137,6 +139,7 @@ class ProxQP:
         ws, _ = self._create(qp)
         ws.results.x = np.asarray(z, dtype=float).copy()
         ws.results.z = np.concatenate([lam_in, lam_box]).astype(float)
+        self._seeded.add(self._key(qp))
 
     def solve(self, qp: CondensedQP) -> tuple[np.ndarray | None, str, int, bool]:
         """Solve ``qp``: (z, status, iterations, polished); a polish that fails is "inaccurate".
@@ -167,10 +170,18 @@ class ProxQP:
         status = PROXSUITE_STATUS.get(info.status.name, "error")
         z = np.array(ws.results.x, dtype=float)
         polished = False
+        # The first answer from a seeded workspace is always polished (when polishing is on):
+        # on the paper's loop at Np = 10 it stopped at a duality gap below polish_gap with a
+        # first move 1.5e-6 of the rate limit away from the exact one.
+        after_seed = key in self._seeded
+        self._seeded.discard(key)
         if (
             status == "solved"
             and n_eq == 0
-            and (opt.polish is True or (opt.polish and abs(info.duality_gap) > opt.polish_gap))
+            and (
+                opt.polish is True
+                or (opt.polish and (after_seed or abs(info.duality_gap) > opt.polish_gap))
+            )
         ):
             lam = np.asarray(ws.results.z, dtype=float)
             zp = polish(qp, lam[:n_in], lam[n_in:])

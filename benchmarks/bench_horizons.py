@@ -1,0 +1,488 @@
+"""Every horizon, cold and warm: auvlab's step against the lean floor and CVXPY + Clarabel.
+
+Two tables, each at Np = 10, 20, 40, 80, 160 with Nc = Np and with Nc = 10:
+
+* **closed loop** — the paper's loop is run once with auvlab's controller; its states and inputs
+  (x_k, u_{k−1}) are then replayed, step by step in rotating order, through three candidates:
+  a fresh ``PaperScenario().controller(Np, Nc)`` (warm from its own previous step, the first
+  step cold, as in the loop), the **lean floor** and **CVXPY + Clarabel**. Medians, the largest
+  step (the first one included), the ratios, the share of QPs each solver route of auvlab
+  answered, and the largest difference of the first move from auvlab's in units of the rate
+  limit.
+* **cold start** — the first step of a fresh controller, a step right after ``reset()`` and
+  steps at independent states of the loop taken in random order, each after a ``reset()`` (no
+  warm start at all): auvlab, the lean floor (its QP solved by DAQP, cold) and CVXPY + Clarabel.
+
+The lean floor is what a minimal hand-written step costs on the same data: the same vehicle
+Jacobian, one ``scipy.linalg.expm`` of the augmented matrix, a prediction by the powers F^i and
+one gather of the step-response blocks, the Hessian by one matrix product over the weighted rows,
+the constraint rows by the builder's precomputed index arrays, and the best QP solver called
+directly (ProxQP warm with auvlab's settings and DAQP, each timed; the floor takes the faster
+median). CVXPY + Clarabel gets the same condensed QP (auvlab's builder), as a DPP problem compiled
+once per horizon (the Hessian through its Cholesky factor as a parameter), Clarabel at tight
+tolerances; its step is the lean data time plus the Cholesky factor and ``problem.solve``.
+CVXPY is not one of auvlab's dependencies: without it, its columns are skipped with a message.
+
+Run alone: ``python benchmarks/bench_horizons.py [--quick]``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import _common as C
+import numpy as np
+
+CASES = [
+    (10, 10),
+    (20, 20),
+    (40, 40),
+    (80, 80),
+    (160, 160),
+    (20, 10),
+    (40, 10),
+    (80, 10),
+    (160, 10),
+]
+TARGET_MAX_STEP = 0.050
+TARGET_FLOOR_RATIO = 1.2
+TARGET_CVXPY_SPEEDUP = 5.0
+TARGET_PROXSUITE_SHARE = 0.95
+
+
+def _cvxpy() -> Any:
+    try:
+        import cvxpy
+    except ImportError:
+        return None
+    return cvxpy
+
+
+class Lean:
+    """The lean floor for one controller: its own data path, then ProxQP and DAQP directly."""
+
+    def __init__(self, ctrl: Any) -> None:
+        import proxsuite
+
+        self.ctrl = ctrl
+        self.b = ctrl.builder
+        self.pq = proxsuite.proxqp
+        self.ws: Any = None
+        b = self.b
+        self.nx, self.nu, self.Np, self.Nc = b.nx, b.nu, b.Np, b.Nc
+        i = np.arange(self.Np)[:, None, None, None]
+        a = np.arange(self.nx)[None, :, None, None]
+        j = np.arange(self.Nc)[None, None, :, None]
+        c = np.arange(self.nu)[None, None, None, :]
+        idx = ((i - j) * self.nx + a) * self.nu + c
+        self.gather = np.where(i >= j, idx, self.Np * self.nx * self.nu).reshape(
+            self.Np * self.nx, self.Nc * self.nu
+        )
+        self.W = b._W if b._W is not None else None
+        self.ref = ctrl.horizon._ref_stacked
+
+    def data(self, x: np.ndarray, up: np.ndarray) -> Any:
+        """The condensed QP of this step, by the lean path."""
+        import scipy.linalg
+
+        from auvlab.mpc import CondensedQP
+
+        ctrl, b = self.ctrl, self.b
+        nx, nu, Np = self.nx, self.nu, self.Np
+        A, B, d = ctrl.model.linearize(x, up, ctrl._input_idx)
+        M = np.zeros((nx + nu + 1, nx + nu + 1))
+        M[:nx, :nx], M[:nx, nx : nx + nu], M[:nx, -1] = A, B, d
+        E = scipy.linalg.expm(M * ctrl.dt)
+        F, G, h = E[:nx, :nx], E[:nx, nx : nx + nu], E[:nx, -1]
+        P = np.empty((Np, nx, nx))
+        P[0] = np.eye(nx)
+        for k in range(1, Np):
+            np.matmul(F, P[k - 1], out=P[k])
+        Sh = np.cumsum(P, axis=0).reshape(Np * nx, nx)
+        Su = Sh @ G
+        S = np.append(Su.ravel(), 0.0)[self.gather]
+        X_free = (Sh @ h).reshape(Np, nx) + x
+        X_free = X_free.reshape(-1)
+        u_sel = up[ctrl.input_indices]
+        Sf = S[b._w_rows] * b.scale
+        E_ = (X_free - self.ref)[b._w_rows]
+        WS = Sf * self.W[:, None]
+        H = Sf.T @ WS  # the one matrix product
+        H.reshape(-1)[:: b.n_du + 1] += b._R_diag
+        n, ndu = b.n, b.n_du
+        Hqp = np.zeros((n, n))
+        np.add(H, H.T, out=Hqp[:ndu, :ndu])
+        Hqp.reshape(-1)[ndu * (n + 1) :: n + 1] = b.slack_quadratic
+        g = np.empty(n)
+        g[:ndu] = 2.0 * (Sf.T @ (E_ * self.W))
+        g[ndu:] = b.penalty
+        Gm = b._G0.copy()
+        b._x_rows.lhs(S, b._x_coef, out=Gm[b._m_u :, :ndu])
+        hv = b._rows.rhs(np.concatenate([u_sel, X_free]))
+        return CondensedQP(
+            P=Hqp, q=g, G=Gm, h=hv, A=None, b=None, lb=b._lb, ub=b._ub, n_du=ndu,
+            n_slack=b.n_slack, scale=b.scale,
+        )  # fmt: skip
+
+    def proxqp(self, qp: Any, seed: Any) -> tuple[np.ndarray, bool]:
+        """ProxQP warm, auvlab's settings, called directly (a new workspace seeded by DAQP)."""
+        pq = self.pq
+        lo = np.full(qp.G.shape[0], -np.inf)
+        if self.ws is None:
+            ws = pq.dense.QP(
+                qp.n, 0, qp.G.shape[0], True, pq.dense.HessianType.Dense,
+                pq.dense.DenseBackend.PrimalDualLDLT,
+            )  # fmt: skip
+            st = ws.settings
+            st.eps_abs, st.eps_rel, st.max_iter, st.max_iter_in = 1e-9, 0.0, 30, 10
+            st.check_duality_gap, st.verbose = True, False
+            st.eps_primal_inf = st.eps_dual_inf = 1e-12
+            st.initial_guess = pq.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            ws.init(qp.P, qp.q, None, None, qp.G, lo, qp.h, qp.lb, qp.ub, False)
+            z, _, duals = seed
+            if duals is not None:
+                ws.results.x = z.copy()
+                ws.results.z = np.concatenate(duals)
+            self.ws = ws
+        else:
+            self.ws.update(qp.P, qp.q, None, None, qp.G, lo, qp.h, qp.lb, qp.ub, False)
+        self.ws.solve()
+        ok = self.ws.results.info.status.name == "PROXQP_SOLVED"
+        if not ok:
+            self.ws = None
+        return np.asarray(self.ws.results.x if ok else np.full(qp.n, np.nan)), ok
+
+
+def _daqp(qp: Any) -> np.ndarray:
+    return _daqp_dual(qp)[0]
+
+
+def _daqp_dual(qp: Any) -> Any:
+    from auvlab.mpc.solvers.exact import solve_exact_dual
+
+    z, status, duals = solve_exact_dual(qp, "daqp")
+    return (np.full(qp.n, np.nan) if z is None else z), status, duals
+
+
+class Cvx:
+    """The same condensed QP as a DPP problem, compiled once, solved by Clarabel."""
+
+    def __init__(self, cp: Any, qp: Any) -> None:
+        n, m = qp.n, qp.G.shape[0]
+        self.cp = cp
+        self.z = cp.Variable(n)
+        self.L = cp.Parameter((n, n))
+        self.q = cp.Parameter(n)
+        self.G = cp.Parameter((m, qp.n_du))
+        self.h = cp.Parameter(m)
+        slack_cols = qp.G[:, qp.n_du :]  # constant: the slack column of the soft rows
+        z = self.z
+        cons = [self.G @ z[: qp.n_du] + slack_cols @ z[qp.n_du :] <= self.h]
+        cons += [z >= qp.lb, z[: qp.n_du] <= qp.ub[: qp.n_du]]
+        obj = 0.5 * cp.sum_squares(self.L @ z) + self.q @ z
+        self.prob = cp.Problem(cp.Minimize(obj), cons)
+        assert self.prob.is_dpp()
+        t0 = time.perf_counter()
+        self.solve(qp)
+        self.compile_s = time.perf_counter() - t0
+
+    def solve(self, qp: Any) -> np.ndarray:
+        self.L.value = np.linalg.cholesky(qp.P).T
+        self.q.value = qp.q
+        self.G.value = qp.G[:, : qp.n_du]
+        self.h.value = qp.h
+        try:
+            self.prob.solve(solver="CLARABEL", tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
+        except Exception:
+            return np.full(qp.n, np.nan)
+        z = self.z.value
+        return np.full(qp.n, np.nan) if z is None else np.asarray(z, dtype=float)
+
+
+def _loop_states(Np: int, Nc: int, t_final: float) -> tuple[np.ndarray, np.ndarray]:
+    from auvlab.paper import PaperScenario
+    from auvlab.simulate import simulate_closed_loop
+
+    sc = PaperScenario()
+    x0, u0 = sc.initial_condition()
+    res = simulate_closed_loop(sc.controller(Np, Nc), x0, u0, t_final, substeps=sc.substeps)
+    return res.x[:, : res.u.shape[1]], np.hstack([u0[:, None], res.u[:, :-1]])
+
+
+def _first(qp: Any, z: np.ndarray) -> np.ndarray:
+    return np.asarray(z[: qp.n_du][:2])  # the first move (2 inputs), scaled by the rate limit
+
+
+def replay(Np: int, Nc: int, X: np.ndarray, U: np.ndarray, cp: Any) -> dict[str, Any]:
+    """The loop's states through auvlab, the lean floor and CVXPY, interleaved."""
+    from auvlab.paper import PaperScenario
+
+    sc = PaperScenario()
+    ctrl = sc.controller(Np, Nc)
+    lean = Lean(sc.controller(Np, Nc))
+    cvx = None
+    t: dict[str, list[float]] = {k: [] for k in ("auvlab", "lean_data", "proxqp", "daqp", "cvx")}
+    err = {"lean": 0.0, "cvx": 0.0}
+    routes: dict[str, int] = {}
+    z_lean = np.zeros(2)
+    z_c = np.zeros(2)
+    n = X.shape[1]
+    clock = time.perf_counter
+    captured: list[Any] = []
+    real = ctrl.solver.solve
+
+    def capture(qp: Any) -> Any:
+        res = real(qp)
+        captured.append((qp, res))
+        return res
+
+    ctrl.solver.solve = capture
+    for k in range(n):
+        x, up = X[:, k], U[:, k]
+        order = ["auvlab", "lean", "cvx"]
+        r = k % 3
+        for who in order[r:] + order[:r]:
+            if who == "auvlab":
+                t0 = clock()
+                _, info = ctrl.step(x, up)
+                t["auvlab"].append(clock() - t0)
+                routes[info.qp_route] = routes.get(info.qp_route, 0) + 1
+            elif who == "lean":
+                t0 = clock()
+                qp_l = lean.data(x, up)
+                t1 = clock()
+                sol = _daqp_dual(qp_l)
+                t2 = clock()
+                _, ok = lean.proxqp(qp_l, sol)
+                t3 = clock()
+                t["lean_data"].append(t1 - t0)
+                t["daqp"].append(t2 - t1)
+                t["proxqp"].append(t3 - t2 if ok else np.inf)
+                z_lean = sol[0]
+            elif cp is not None:
+                qp_c = lean.data(x, up)  # the same data (not timed twice: lean_data)
+                if cvx is None:
+                    cvx = Cvx(cp, qp_c)
+                t0 = clock()
+                z_c = cvx.solve(qp_c)
+                t["cvx"].append(clock() - t0)
+        qp_a, res_a = captured[-1]
+        za = _first(qp_a, res_a.z)
+        err["lean"] = max(err["lean"], float(np.max(np.abs(_first(qp_a, z_lean) - za))))
+        if cp is not None:
+            err["cvx"] = max(err["cvx"], float(np.max(np.abs(_first(qp_a, z_c) - za))))
+    return {
+        "t": t,
+        "err": err,
+        "routes": routes,
+        "cvx_compile_s": None if cvx is None else cvx.compile_s,
+    }
+
+
+def cold(Np: int, X: np.ndarray, U: np.ndarray, cp: Any, n_states: int) -> dict[str, Any]:
+    """First step, after reset, and independent states (each after a reset)."""
+    from auvlab.paper import PaperScenario
+
+    sc = PaperScenario()
+    clock = time.perf_counter
+    out: dict[str, Any] = {}
+    ctrl = sc.controller(Np)
+    t0 = clock()
+    ctrl.step(X[:, 0], U[:, 0])
+    out["first"] = clock() - t0
+    mid = X.shape[1] // 2
+    ctrl.step(X[:, mid - 1], U[:, mid - 1])
+    ctrl.reset()
+    t0 = clock()
+    ctrl.step(X[:, mid], U[:, mid])
+    out["after_reset"] = clock() - t0
+    rng = np.random.default_rng(Np)
+    ks = rng.choice(X.shape[1], size=min(n_states, X.shape[1]), replace=False)
+    lean = Lean(sc.controller(Np))
+    cvx = None
+    t: dict[str, list[float]] = {"auvlab": [], "lean": [], "cvx": []}
+    err = {"lean": 0.0, "cvx": 0.0}
+    for i, k in enumerate(ks):
+        x, up = X[:, k], U[:, k]
+        order = ["auvlab", "lean", "cvx"]
+        r = i % 3
+        for who in order[r:] + order[:r]:
+            if who == "auvlab":
+                ctrl.reset()
+                t0 = clock()
+                _, info = ctrl.step(x, up)
+                t["auvlab"].append(clock() - t0)
+                du_a = info.planned_inputs[:, 0] - up[ctrl.input_indices]
+            elif who == "lean":
+                t0 = clock()
+                qp_l = lean.data(x, up)
+                z_l = _daqp(qp_l)
+                t["lean"].append(clock() - t0)
+            elif cp is not None:
+                t0 = clock()
+                qp_c = lean.data(x, up)
+                if cvx is None:
+                    cvx = Cvx(cp, qp_c)
+                    t0 = clock()
+                    qp_c = lean.data(x, up)
+                z_c = cvx.solve(qp_c)
+                t["cvx"].append(clock() - t0)
+        rate = lean.b.scale_u
+        err["lean"] = max(err["lean"], float(np.max(np.abs(z_l[:2] - du_a / rate))))
+        if cp is not None:
+            err["cvx"] = max(err["cvx"], float(np.max(np.abs(z_c[:2] - du_a / rate))))
+    out.update(t=t, err=err)
+    return out
+
+
+def run(quick: bool = False) -> list[C.Section]:
+    cp = _cvxpy()
+    t_final = 10.0 if quick else 30.0
+    cases = CASES if not quick else [(10, 10), (40, 40), (160, 160), (160, 10)]
+    rows, cold_rows = [], []
+    data: dict[str, Any] = {}
+    worst_step, worst_ratio, worst_cvx, worst_share = 0.0, 0.0, np.inf, 1.0
+    t_start = time.perf_counter()
+    for Np, Nc in cases:
+        print(f"[bench] horizons: Np = {Np}, Nc = {Nc}", flush=True)
+        X, U = _loop_states(Np, Nc, t_final)
+        r = replay(Np, Nc, X, U, cp)
+        t = r["t"]
+        auv = C.median(t["auvlab"])
+        qp_floor = min(C.median(t["proxqp"]), C.median(t["daqp"]))
+        floor = C.median(t["lean_data"]) + qp_floor
+        cvx = C.median(t["cvx"]) + C.median(t["lean_data"]) if t["cvx"] else float("nan")
+        share = r["routes"].get("proxsuite", 0) / max(1, sum(r["routes"].values()))
+        mx = max(t["auvlab"])
+        worst_step = max(worst_step, mx)
+        worst_ratio = max(worst_ratio, auv / floor)
+        worst_share = min(worst_share, share)
+        if t["cvx"]:
+            worst_cvx = min(worst_cvx, cvx / auv)
+        rows.append(
+            [
+                f"{Np}/{Nc}", C.fmt_ms(auv), C.fmt_ms(mx), C.fmt_ms(t["auvlab"][0]),
+                C.fmt_ms(floor), f"{auv / floor:.2f}",
+                C.fmt_ms(C.median(t["proxqp"])), C.fmt_ms(C.median(t["daqp"])),
+                C.fmt_ms(cvx), f"{cvx / auv:.1f}" if t["cvx"] else "—",
+                f"{100 * share:.1f} % ({r['routes']})", C.fmt_err(r["err"]["lean"]),
+                C.fmt_err(r["err"]["cvx"]) if t["cvx"] else "—",
+            ]
+        )  # fmt: skip
+        data[f"{Np}/{Nc}"] = {
+            "auvlab_median_s": auv, "auvlab_max_s": mx, "auvlab_first_s": t["auvlab"][0],
+            "floor_median_s": floor, "cvx_median_s": cvx, "routes": r["routes"],
+            "max_first_move_err": r["err"], "cvx_compile_s": r["cvx_compile_s"],
+            "steps": len(t["auvlab"]),
+        }  # fmt: skip
+        if Nc == Np:
+            c = cold(Np, X, U, cp, 8 if quick else 20)
+            ct = c["t"]
+            ca, cl = C.median(ct["auvlab"]), C.median(ct["lean"])
+            cc = C.median(ct["cvx"]) if ct["cvx"] else float("nan")
+            worst_step = max(worst_step, c["first"], c["after_reset"])
+            cold_rows.append(
+                [
+                    Np, C.fmt_ms(c["first"]), C.fmt_ms(c["after_reset"]), C.fmt_ms(ca),
+                    C.fmt_ms(max(ct["auvlab"])), C.fmt_ms(cl), f"{ca / cl:.2f}", C.fmt_ms(cc),
+                    f"{cc / ca:.1f}" if ct["cvx"] else "—", C.fmt_err(c["err"]["lean"]),
+                    C.fmt_err(c["err"]["cvx"]) if ct["cvx"] else "—",
+                ]
+            )  # fmt: skip
+            data[f"cold {Np}"] = {
+                "first_s": c["first"], "after_reset_s": c["after_reset"],
+                "independent_median_s": ca,
+                "independent_max_s": max(ct["auvlab"]), "lean_median_s": cl, "cvx_median_s": cc,
+                "max_first_move_err": c["err"],
+            }  # fmt: skip
+            if ct["cvx"]:
+                worst_cvx = min(worst_cvx, cc / ca)
+            worst_step = max(worst_step, max(ct["auvlab"]))
+    note = (
+        ""
+        if cp is not None
+        else "\n\n**CVXPY is not installed**: its columns are skipped (`pip install cvxpy`)."
+    )
+    body = (
+        f"The paper's loop ({t_final:g} s per horizon), replayed through each candidate, "
+        "interleaved in rotating order (see the module docstring of "
+        "`benchmarks/bench_horizons.py` for what each candidate does). Times per controller "
+        "step; *first* is the replay's first step (cold: no previous result); *floor* = lean "
+        "data + the faster of ProxQP direct and DAQP direct (medians); errors are the largest "
+        "difference of the first move from auvlab's, in units of the rate limit. "
+        "*routes*: which route of auvlab's solver answered the QPs.\n\n"
+        + C.table(
+            [
+                "Np/Nc",
+                "auvlab median [ms]",
+                "auvlab max",
+                "auvlab first",
+                "lean floor",
+                "auvlab / floor",
+                "ProxQP direct",
+                "DAQP direct",
+                "CVXPY+Clarabel",
+                "CVXPY / auvlab",
+                "ProxSuite share (routes)",
+                "err lean",
+                "err CVXPY",
+            ],
+            rows,
+        )
+        + "\n\n### Cold start\n\nNo warm start: *first* step of a fresh controller, the step "
+        "right *after reset()* (mid-run), and steps at independent states of the loop in random "
+        "order, each after a `reset()` (auvlab), against the lean data + DAQP (cold by nature) "
+        "and CVXPY + Clarabel.\n\n"
+        + C.table(
+            [
+                "Np",
+                "first step [ms]",
+                "after reset",
+                "independent median",
+                "independent max",
+                "lean + DAQP",
+                "auvlab / lean",
+                "CVXPY+Clarabel",
+                "CVXPY / auvlab",
+                "err lean",
+                "err CVXPY",
+            ],
+            cold_rows,
+        )
+        + note
+    )
+    sec = C.Section(
+        "horizons", "Every horizon: cold start, long horizons, lean floor, CVXPY", body, data
+    )
+    sec.seconds = time.perf_counter() - t_start
+    sec.goals += [
+        (
+            "no step over 50 ms at Np = 10…160 (first included)",
+            f"max {worst_step * 1e3:.1f} ms",
+            worst_step <= TARGET_MAX_STEP,
+        ),
+        (
+            "auvlab / lean floor <= 1.2 at every horizon",
+            f"worst {worst_ratio:.2f}",
+            worst_ratio <= TARGET_FLOOR_RATIO,
+        ),
+        (
+            "ProxSuite answers >= 95 % of the loop's QPs",
+            f"lowest {100 * worst_share:.1f} %",
+            worst_share >= TARGET_PROXSUITE_SHARE,
+        ),
+    ]
+    if cp is not None:
+        sec.goals.append(
+            (
+                "auvlab >= 5x faster than CVXPY + Clarabel",
+                f"lowest {worst_cvx:.1f}x",
+                worst_cvx >= TARGET_CVXPY_SPEEDUP,
+            )
+        )
+    return [sec]
+
+
+if __name__ == "__main__":
+    C.run_alone(__doc__, run)
