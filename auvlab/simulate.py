@@ -49,6 +49,7 @@ from .exceptions import (
     SingularityError,
 )
 from .kinematics import THETA_SINGULARITY_MARGIN
+from .mpc.threads import BlasThreads
 from .vehicles.npsauv import NPSAUV
 
 __all__ = [
@@ -672,7 +673,10 @@ def simulate_closed_loop(
     # One BLAS thread while the loop runs: its matrices are small, and OpenBLAS's threads only
     # add synchronisation (a multi-threaded expm was measured up to 15x slower in this loop).
     # overflow in the plant shows as a non-finite state, reported below (not as numpy warnings)
-    with one_blas_thread(), np.errstate(over="ignore", invalid="ignore"):
+    # one BLAS thread for the loop (the plant too), the caller's count restored after: the
+    # controllers' cheap limit (libraries scanned once per process), not threadpoolctl's
+    # threadpool_limits, whose scan on every entry cost 1-2 ms per loop
+    with BlasThreads(1), np.errstate(over="ignore", invalid="ignore"):
         for k in steps:
             u_k, info = controller.step(x[:, k], u_prev)
             u_k = _controller_input(u_k, k * dt, finite=stop_on_nonfinite)

@@ -45,8 +45,8 @@ import numpy as np
 def problem() -> dict[str, Any]:
     """The fixed linear MPC problem (absolute coordinates) and the paper's settings."""
     from auvlab.conventions import INPUTS, STATES
-    from auvlab.discretize import discretize
-    from auvlab.linearize import linearize
+    from auvlab.discretization import discretize
+    from auvlab.linearization import linearize
     from auvlab.paper import PaperScenario
 
     sc = PaperScenario()

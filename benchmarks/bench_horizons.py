@@ -161,7 +161,7 @@ def _daqp(qp: Any) -> np.ndarray:
 def _daqp_dual(qp: Any) -> Any:
     from auvlab.mpc.solvers.exact import solve_exact_dual
 
-    z, status, duals = solve_exact_dual(qp, "daqp")
+    z, status, duals, _ = solve_exact_dual(qp, "daqp")
     return (np.full(qp.n, np.nan) if z is None else z), status, duals
 
 

@@ -176,19 +176,18 @@ def scaling_section(times: dict[int, dict[str, list[float]]], n: int) -> C.Secti
 
 def _stage_calls(ctrl: Any, x: np.ndarray, up: np.ndarray, reps: int) -> dict[str, float]:
     """Python-level calls (cProfile's count, builtins included) per call of each stage."""
-    from auvlab.discretize import discretize
-    from auvlab.linearize import _vehicle_jacobian
+    from auvlab.discretization import discretize
     from auvlab.prediction import state_prediction
 
     idx = tuple(int(i) for i in ctrl.input_indices)
-    A, B, drift = _vehicle_jacobian(ctrl.vehicle, x, up, idx)  # what MPCController.step calls
+    A, B, drift = ctrl.model.linearize(x, up, idx)  # what MPCController.step calls
     disc = discretize(A, B, ctrl.dt, drift)
     pred = state_prediction(disc.F, disc.G, ctrl.Np, ctrl.Nc, disc.h)
     X_free = np.tile(x, ctrl.Np) + pred.c
     u_sel = up[ctrl.input_indices]
     qp = ctrl.builder.build(X_free, pred.Sdu, ctrl.x_ref, u_sel)
     calls = {
-        "linearize": lambda: _vehicle_jacobian(ctrl.vehicle, x, up, idx),
+        "linearize": lambda: ctrl.model.linearize(x, up, idx),
         "discretize": lambda: discretize(A, B, ctrl.dt, drift),
         "predict": lambda: state_prediction(disc.F, disc.G, ctrl.Np, ctrl.Nc, disc.h),
         "build": lambda: ctrl.builder.build(X_free, pred.Sdu, ctrl.x_ref, u_sel),
@@ -244,13 +243,13 @@ def profile_section(x: np.ndarray, u_prev: np.ndarray, n: int, Np: int = 20) -> 
     # Cumulative time of the stage functions (profiled; cProfile inflates Python-heavy code).
     # (a path fragment, the function name): robust to auvlab's modules being split or renamed.
     wanted = {
-        "linearize": ("auvlab/", "linearize|_vehicle_jacobian"),
+        "linearize": ("auvlab/", "linearize|exact_jacobian"),
         "discretize": ("auvlab/", "discretize"),
         "predict": ("auvlab/", "state_prediction"),
         "build (QP data)": ("auvlab/qp", "build|_build"),
         "terminal weight": ("auvlab/", "_terminal"),
         "solve (QPSolver)": ("auvlab/qp", "solve|_solve"),
-        "ProxQP init/update+solve": ("auvlab/", "_solve_proxsuite"),
+        "ProxQP init/update+solve": ("auvlab/mpc/solvers/proxqp", "solve"),
         "state_derivative_batch": ("auvlab/", "state_derivative_batch"),
         "scipy.linalg.expm": ("scipy/linalg/", "expm"),
         "as_vector / as_matrix": ("auvlab/_validation", "as_*"),

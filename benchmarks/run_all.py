@@ -87,7 +87,15 @@ def main(argv: list[str] | None = None) -> int:
                 import bench_horizons as mod
             else:
                 import bench_paper as mod
-            secs = mod.run(args.quick)
+            try:
+                secs = mod.run(args.quick)
+            except Exception as exc:  # one broken part must not lose the others' results
+                import traceback
+
+                traceback.print_exc()
+                secs = [
+                    C.Section(part, f"{part} (failed)", f"This part raised `{exc!r}`.", {}, 0.0)
+                ]
             sections.extend(secs)
             print(f"[bench] {part} done in {time.perf_counter() - tp:.0f} s", flush=True)
     total = time.perf_counter() - t0

@@ -75,7 +75,7 @@ def test_seeded_workspace_is_at_the_solution_of_its_qp(rng):
     """Seeding with DAQP's primal and multipliers (ProxQP's sign convention) leaves nothing to
     do: ProxQP, solving the same QP from the seed, stops after at most one iteration."""
     qp = random_qp(rng)
-    z, status, duals = solve_exact_dual(qp, "daqp")
+    z, status, duals, _ = solve_exact_dual(qp, "daqp")
     assert status == "solved" and duals is not None
     lam_in, lam_box = duals
     assert (lam_box != 0).sum() + (lam_in != 0).sum() >= 3  # a QP with active constraints
@@ -97,8 +97,8 @@ def test_seeded_workspace_is_at_the_solution_of_its_qp(rng):
 
 def test_quadprog_multipliers_equal_daqps(rng):
     qp = random_qp(rng)
-    zd, _, (li_d, lb_d) = solve_exact_dual(qp, "daqp")
-    zq, _, (li_q, lb_q) = solve_exact_dual(qp, "quadprog")
+    zd, _, (li_d, lb_d), _ = solve_exact_dual(qp, "daqp")
+    zq, _, (li_q, lb_q), _ = solve_exact_dual(qp, "quadprog")
     np.testing.assert_allclose(zq, zd, rtol=0, atol=1e-8)
     scale = 1.0 + np.abs(lb_d).max() + np.abs(li_d).max()
     np.testing.assert_allclose(li_q, li_d, rtol=0, atol=1e-7 * scale)

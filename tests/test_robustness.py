@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from threadpoolctl import threadpool_limits
 
 from auvlab.conventions import INPUTS, STATES
 from auvlab.model import trim
@@ -152,10 +151,9 @@ def controller_for(Np: int) -> MPCController:
 
 
 def run_case(seed: int) -> tuple[Case, ClosedLoopResult]:
-    """Run case ``seed`` (one BLAS thread: many small products)."""
+    """Run case ``seed`` (simulate_closed_loop runs it with one BLAS thread)."""
     case = sample_case(seed)
-    with threadpool_limits(1):
-        res = simulate_closed_loop(controller_for(case.Np), case.x0, case.u_prev, case.n_steps * DT)
+    res = simulate_closed_loop(controller_for(case.Np), case.x0, case.u_prev, case.n_steps * DT)
     return case, res
 
 

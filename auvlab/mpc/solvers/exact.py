@@ -29,14 +29,16 @@ def solve_exact(qp: CondensedQP, name: str) -> tuple[np.ndarray | None, str]:
     ½xᵀGx − aᵀx subject to Cᵀx ≥ b, equality columns first) with the bounds written as rows.
     Never raises for a solver failure: the status is "failed" or "error".
     """
-    z, status, _ = solve_exact_dual(qp, name)
+    z, status, _, _ = solve_exact_dual(qp, name)
     return z, status
 
 
 def solve_exact_dual(
     qp: CondensedQP, name: str
-) -> tuple[np.ndarray | None, str, tuple[np.ndarray, np.ndarray] | None]:
-    """:func:`solve_exact` with the multipliers: (z or None, status, (lam_in, lam_box) or None).
+) -> tuple[np.ndarray | None, str, tuple[np.ndarray, np.ndarray] | None, int | None]:
+    """:func:`solve_exact` with the multipliers and the iteration count.
+
+    Returns (z or None, status, (lam_in, lam_box) or None, iterations or None).
 
     ``lam_in`` (m,) are those of the rows ``G z <= h`` (>= 0), ``lam_box`` (n,) those of the
     bounds, > 0 where the upper bound is active and < 0 where the lower one is (ProxQP's
@@ -64,10 +66,10 @@ def solve_exact_dual(
                 primal_tol=1e-10, dual_tol=1e-12,
             )  # fmt: skip
             if flag <= 0:
-                return None, "failed", None
+                return None, "failed", None, None
             lam = np.asarray(info["lam"], dtype=float)
             duals = (lam[n : n + m], lam[:n]) if meq == 0 and lam.shape == (n + m,) else None
-            return np.asarray(x, dtype=float), "solved", duals
+            return np.asarray(x, dtype=float), "solved", duals, int(info["iterations"])
         import quadprog
 
         lo, hi = np.isfinite(qp.lb), np.isfinite(qp.ub)
@@ -75,7 +77,7 @@ def solve_exact_dual(
         C = np.vstack([A, -G, eye[lo], -eye[hi]]).T
         rhs = np.concatenate([b, -h, qp.lb[lo], -qp.ub[hi]])
         out = quadprog.solve_qp(0.5 * (qp.P + qp.P.T), -qp.q, C, rhs, meq)
-        x, lagr = out[0], np.asarray(out[4], dtype=float)
+        x, lagr, iters = out[0], np.asarray(out[4], dtype=float), int(out[3][0])
         duals = None
         if meq == 0:
             lam_box = np.zeros(n)
@@ -83,8 +85,8 @@ def solve_exact_dual(
             lam_box[lo] -= lagr[m : m + n_lo]
             lam_box[hi] += lagr[m + n_lo :]
             duals = (lagr[:m].copy(), lam_box)
-        return np.asarray(x, dtype=float), "solved", duals
+        return np.asarray(x, dtype=float), "solved", duals, iters
     except ValueError:  # quadprog: "constraints are inconsistent" / "matrix G is not PD"
-        return None, "failed", None
+        return None, "failed", None, None
     except Exception:  # any other backend failure is reported as a status, not raised
-        return None, "error", None
+        return None, "error", None, None

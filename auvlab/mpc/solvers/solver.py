@@ -58,7 +58,8 @@ class QPResult:
     success : bool
         ``status == "solved"``.
     iterations : int or None
-        ProxQP iterations, including its inner iterations (None for other backends).
+        ProxQP iterations, including its inner iterations; the exact solver's iterations when
+        the cold-start route answered (None for the qpsolvers backends).
     objective : float
         ``½ zᵀ P z + qᵀ z + constant`` at the returned z (inf without a solution).
     max_violation : float
@@ -278,12 +279,12 @@ class QPSolver:
                 and self._proxqp.is_fresh(qp)
             ):
                 try:
-                    zc, sc, vc = self._exact(qp, self.cold_start, seed=True)
+                    zc, sc, vc, ic = self._exact(qp, self.cold_start, seed=True)
                 except Exception as exc:  # ProxQP gets its turn
                     sc, error = "error", f"{self.cold_start}: {type(exc).__name__}: {exc}"
                 if sc == "solved":
-                    answered, used, route, z, status, viol = (
-                        True, self.cold_start, "cold_start", zc, sc, vc,
+                    answered, used, route, z, status, viol, iters = (
+                        True, self.cold_start, "cold_start", zc, sc, vc, ic,
                     )  # fmt: skip
             if not answered:
                 zp: np.ndarray | None
@@ -295,7 +296,7 @@ class QPSolver:
             if status != "solved" and self.fallback:
                 for name in self.fallback:
                     try:
-                        zf, sf, vf = self._exact(qp, name, seed=False)
+                        zf, sf, vf, _ = self._exact(qp, name, seed=False)
                     except Exception as exc:
                         error = error or f"{name}: {type(exc).__name__}: {exc}"
                         continue
@@ -333,19 +334,22 @@ class QPSolver:
             route=route,
         )
 
-    def _exact(self, qp: CondensedQP, name: str, *, seed: bool) -> tuple[np.ndarray, str, float]:
+    def _exact(
+        self, qp: CondensedQP, name: str, *, seed: bool
+    ) -> tuple[np.ndarray, str, float, int | None]:
         """Solve ``qp`` with the exact backend ``name`` (checked); with ``seed``, seed ProxQP.
 
-        Raises what the backend raises (the callers turn it into a status).
+        Returns (z, status, max violation, iterations). Raises what the backend raises (the
+        callers turn it into a status).
         """
-        zf, sf, duals = solve_exact_dual(qp, name)
+        zf, sf, duals, iters = solve_exact_dual(qp, name)
         zf, sf, vf = self._checked(qp, zf, sf)
         if seed and sf == "solved" and duals is not None and self._proxqp is not None:
             try:
                 self._proxqp.seed(qp, zf, *duals)
             except Exception:  # a workspace that cannot be made: the next solve starts cold
                 self._proxqp.reset()
-        return zf, sf, vf
+        return zf, sf, vf, iters
 
     def _checked(
         self, qp: CondensedQP, z: np.ndarray | None, status: str
