@@ -42,6 +42,7 @@ LAYERS: list[list[str]] = [
     ["simulate"],
     ["plotting"],
     ["paper"],
+    ["design"],
     ["grading"],
     ["cli"],
 ]
@@ -74,6 +75,7 @@ SUBLAYERS: dict[str, list[list[str]]] = {
         ["offset_free"],
     ],
     "mpc.solvers": [["polish"], ["proxqp", "exact", "crosscheck"], ["solver"]],
+    "design": [["metrics"], ["baselines", "ltv", "tuned"], ["montecarlo"]],
 }
 """Layers inside subpackages (names relative to the subpackage)."""
 
