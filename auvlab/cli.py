@@ -308,6 +308,74 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------------------------
+# auvlab montecarlo
+
+
+def _add_montecarlo_parser(subparsers: Any) -> None:
+    from .design.montecarlo import CONTROLLERS, DEFAULT_MONTE_CARLO
+
+    p = subparsers.add_parser(
+        "montecarlo",
+        help="robustness: every controller on randomly mismatched plants",
+        description=(
+            "Run the paper's speed step with each controller on N plants drawn at random (the "
+            "MSS vehicle variant, ±20 %% on added mass and drag, a random current; "
+            "auvlab.design.montecarlo) and write DIR/montecarlo.json (summary per controller "
+            "and every run) and DIR/montecarlo_runs.csv, then print the summary."
+        ),
+    )
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    p.add_argument("--runs", metavar="N", type=int, default=200, help="plants drawn (200)")
+    p.add_argument("--jobs", metavar="J", type=int, help="worker processes (one per core)")
+    p.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help="run on dask.distributed: 'local' (a LocalCluster of J workers) or a scheduler "
+        "address such as tcp://host:8786",
+    )
+    p.add_argument("--t-final", metavar="S", type=float, default=120.0, help="run length (120)")
+    p.add_argument("--seed", metavar="S", type=int, default=0, help="seed of the draws (0)")
+    p.add_argument(
+        "--controllers",
+        metavar="NAME",
+        nargs="+",
+        choices=sorted(CONTROLLERS),
+        default=list(DEFAULT_MONTE_CARLO),
+        help=f"controllers (default: {' '.join(DEFAULT_MONTE_CARLO)})",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_montecarlo)
+
+
+def _cmd_montecarlo(args: argparse.Namespace) -> int:
+    import math
+
+    from ._output import OutputLock, check_output_dir
+    from .design.montecarlo import run_monte_carlo, write_monte_carlo
+    from .exceptions import ConfigurationError
+
+    if args.runs < 1:
+        raise ConfigurationError(f"--runs: expected an integer >= 1, got {args.runs}")
+    if args.jobs is not None and args.jobs < 1:
+        raise ConfigurationError(f"--jobs: expected an integer >= 1, got {args.jobs}")
+    if not (math.isfinite(args.t_final) and args.t_final > 0):
+        raise ConfigurationError(f"--t-final: expected seconds > 0, got {args.t_final:g}")
+    if args.seed < 0:
+        raise ConfigurationError(f"--seed: expected an integer >= 0, got {args.seed}")
+    out = check_output_dir(args.out, "--out")
+    with OutputLock(out, "--out"):
+        result = run_monte_carlo(
+            runs=args.runs, controllers=args.controllers, t_final=args.t_final, seed=args.seed,
+            jobs=args.jobs, dask=args.dask, progress=not args.no_progress,
+        )  # fmt: skip
+        written = write_monte_carlo(result, out)
+    print(result.table())
+    print(f"{result.runs} runs in {result.wall_s:.0f} s ({result.backend})")
+    print(f"wrote {len(written)} files to {out}{os.sep}")
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -320,6 +388,7 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_paper_parser(subparsers)
     _add_grade_parser(subparsers)
+    _add_montecarlo_parser(subparsers)
     return parser
 
 
