@@ -40,6 +40,7 @@ LAYERS: list[list[str]] = [
     ["mpc"],
     ["qp", "qp_builder", "qp_solver", "qp_polish", "receding_horizon", "mpc_arguments"],
     ["simulate"],
+    ["nonlinear"],
     ["plotting"],
     ["paper"],
     ["design"],
@@ -75,7 +76,8 @@ SUBLAYERS: dict[str, list[list[str]]] = {
         ["offset_free"],
     ],
     "mpc.solvers": [["polish"], ["proxqp", "exact", "crosscheck"], ["solver"]],
-    "design": [["metrics"], ["baselines", "ltv", "tuned"], ["montecarlo"]],
+    "nonlinear": [["backend"], ["model"], ["controller"], ["time_optimal"]],
+    "design": [["metrics"], ["baselines", "ltv", "tuned"], ["montecarlo"], ["compare"]],
 }
 """Layers inside subpackages (names relative to the subpackage)."""
 
