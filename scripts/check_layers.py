@@ -43,6 +43,7 @@ LAYERS: list[list[str]] = [
     ["nonlinear"],
     ["plotting"],
     ["paper"],
+    ["design"],
     ["grading"],
     ["cli"],
 ]
@@ -76,6 +77,7 @@ SUBLAYERS: dict[str, list[list[str]]] = {
     ],
     "mpc.solvers": [["polish"], ["proxqp", "exact", "crosscheck"], ["solver"]],
     "nonlinear": [["backend"], ["model"], ["controller"], ["time_optimal"]],
+    "design": [["metrics"], ["baselines", "ltv", "tuned"], ["montecarlo"], ["compare"]],
 }
 """Layers inside subpackages (names relative to the subpackage)."""
 
