@@ -7,7 +7,11 @@ Constraints Using Model Predictive Control*, on the Healey–Lienard vehicle (Fo
 
 from __future__ import annotations
 
+import importlib.abc as _abc
 import sys as _sys
+import warnings as _warnings
+from importlib import import_module as _import_module
+from importlib.util import spec_from_loader as _spec_from_loader
 from typing import TYPE_CHECKING, Any
 
 from . import discretization, exceptions, jacobians, linearization, paper
@@ -91,21 +95,54 @@ from .vehicles import (
 )
 
 if TYPE_CHECKING:
+    from types import ModuleType
+
     from . import grading, plotting
 
-# The modules whose names are now functions of the package (auvlab.linearize is the function):
-# their old import paths (``from auvlab.linearize import linearize``) name the renamed modules.
+# Old module paths. The renamed modules (``auvlab.linearize`` is now the function) are the same
+# module objects under their old names; the flat QP/MPC modules that became auvlab.mpc are loaded
+# on first import as modules re-exporting their new home's names (a DeprecationWarning where no
+# course material imports them any more).
 for _old, _new in (("linearize", linearization), ("discretize", discretization),
                    ("jacobian", jacobians)):  # fmt: skip
     _sys.modules.setdefault(f"{__name__}.{_old}", _new)
+_MOVED = {
+    "qp": "mpc",
+    "qp_solver": "mpc.solvers",
+    "qp_polish": "mpc.solvers.polish",
+    "mpc_arguments": "mpc.problem",
+    "qp_builder": "mpc.qp",
+    "receding_horizon": "mpc",
+}
+_DEPRECATED = {"qp_solver", "qp_polish", "mpc_arguments"}
+
+
+class _MovedModules(_abc.MetaPathFinder, _abc.Loader):
+    """Finds and loads ``auvlab.<old name>`` for the modules of :data:`_MOVED`."""
+
+    def find_spec(self, fullname: str, path: Any = None, target: Any = None) -> Any:
+        pkg, _, old = fullname.rpartition(".")
+        if pkg != __name__ or old not in _MOVED:
+            return None
+        return _spec_from_loader(fullname, self)
+
+    def exec_module(self, module: ModuleType) -> None:
+        old = module.__name__.rpartition(".")[2]
+        new = _import_module(f"{__name__}.{_MOVED[old]}")
+        if old in _DEPRECATED:
+            message = f"{module.__name__} is deprecated: import from {new.__name__}"
+            _warnings.warn(message, DeprecationWarning, stacklevel=2)
+        names = vars(module)["__all__"] = list(vars(new)["__all__"])
+        vars(module).update((name, getattr(new, name)) for name in names)
+
+
+_sys.meta_path.append(_MovedModules())
 
 
 def __getattr__(name: str) -> Any:
     """``auvlab.plotting`` and ``auvlab.grading``, imported on first use (matplotlib, pytest)."""
     if name in ("plotting", "grading"):
-        import importlib
-
-        return importlib.import_module(f".{name}", __name__)
+        return _import_module(f".{name}", __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

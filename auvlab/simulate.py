@@ -22,7 +22,7 @@ import csv
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol, cast
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -157,15 +157,7 @@ def _rk4_step(
     x: np.ndarray, u: np.ndarray, dt: float, model: FastModel, substeps: int
 ) -> np.ndarray:
     """:func:`rk4_step` on checked arguments (the simulation loops' path)."""
-    f = model.f
-    h = dt / substeps
-    for _ in range(substeps):
-        k1 = f(x, u)
-        k2 = f(x + 0.5 * h * k1, u)
-        k3 = f(x + 0.5 * h * k2, u)
-        k4 = f(x + h * k3, u)
-        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return x
+    return _rk4_plant(lambda _, x, u: model.f(x, u), 0.0, x, u, dt, substeps)
 
 
 def _rk4_plant(
@@ -293,8 +285,8 @@ def _controller_input(u_k: object, t: float, finite: bool = True) -> np.ndarray:
     return check_plane_angles(arr, name, INPUTS)
 
 
-def _resolve_plant(plant: object, current: object, vehicle: NPSAUV) -> tuple[Plant | None, str]:
-    """The plant to integrate (None: the nominal fast path) and its description for ``meta``."""
+def _resolve_plant(plant: object, current: object, vehicle: NPSAUV) -> tuple[Plant, str]:
+    """The plant to integrate and its description for ``meta`` ("nominal": the fast model)."""
     if plant is not None and current is not None:
         raise ConfigurationError(
             "plant, current: expected at most one of them (build a plant in a current with "
@@ -305,7 +297,8 @@ def _resolve_plant(plant: object, current: object, vehicle: NPSAUV) -> tuple[Pla
         return p, repr(p)
     if plant is not None:
         return _checked_plant(plant), repr(plant)
-    return None, "nominal"
+    f = FastModel.of(vehicle).f
+    return (lambda _, x, u: f(x, u)), "nominal"
 
 
 @dataclass(frozen=True)
@@ -527,15 +520,11 @@ def simulate_open_loop(
     if plant is None:
         vehicle = check_vehicle(vehicle)
     f, description = _resolve_plant(plant, current, vehicle)
-    model = FastModel.of(vehicle) if f is None else None
     n = u.shape[1]
     x = np.empty((N_STATES, n + 1))
     x[:, 0] = x0
     for k in range(n):
-        if f is None:
-            x[:, k + 1] = _rk4_step(x[:, k], u[:, k], dt, cast(FastModel, model), substeps)
-        else:
-            x[:, k + 1] = _rk4_plant(f, k * dt, x[:, k], u[:, k], dt, substeps)
+        x[:, k + 1] = _rk4_plant(f, k * dt, x[:, k], u[:, k], dt, substeps)
         problem = _state_problem(x[:, k + 1])
         if problem:
             _raise_state_problem(problem, (k + 1) * dt, k + 1, description, x[:, k])
@@ -646,7 +635,6 @@ def simulate_closed_loop(
     if plant is None:
         check_vehicle(controller.vehicle, "controller.vehicle")
     f, description = _resolve_plant(plant, current, controller.vehicle)
-    model = FastModel.of(controller.vehicle) if f is None else None
     n_steps = round(t_final / dt)
     if n_steps < 1:
         raise ConfigurationError(
@@ -682,10 +670,7 @@ def simulate_closed_loop(
                 x[:, k + 1] = np.nan
                 stopped = f"the controller returned a non-finite input at t = {k * dt:g} s"
                 break
-            if f is None:
-                x[:, k + 1] = _rk4_step(x[:, k], u_k, dt, cast(FastModel, model), substeps)
-            else:
-                x[:, k + 1] = _rk4_plant(f, k * dt, x[:, k], u_k, dt, substeps)
+            x[:, k + 1] = _rk4_plant(f, k * dt, x[:, k], u_k, dt, substeps)
             problem = _state_problem(x[:, k + 1])
             if problem:
                 if stop_on_nonfinite:

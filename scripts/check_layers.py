@@ -38,15 +38,14 @@ LAYERS: list[list[str]] = [
     ["discretization"],
     ["prediction", "estimation"],
     ["mpc"],
-    ["qp", "qp_builder", "qp_solver", "qp_polish", "receding_horizon", "mpc_arguments"],
     ["simulate"],
     ["plotting"],
     ["paper"],
     ["grading"],
     ["cli"],
 ]
-"""The layers of ``auvlab``, lowest first. The compatibility shims (``qp``, ``receding_horizon``,
-...) sit above the package they re-export; ``grading`` stands apart (:data:`APART`)."""
+"""The layers of ``auvlab``, lowest first (the old module paths ``auvlab.qp``, ... are aliases the
+package root installs, not modules); ``grading`` stands apart (:data:`APART`)."""
 
 APART = {"grading"}
 """Modules that may import only the foundation (the grader does not depend on the course)..."""

@@ -6,6 +6,8 @@ names they had, so ``from auvlab.qp_builder import state_constraints`` (the ex07
 """
 
 import importlib
+import sys
+import warnings
 
 import pytest
 
@@ -42,12 +44,37 @@ def new_home(name: str) -> object:
     return getattr(importlib.import_module("auvlab.mpc.problem"), name)
 
 
+# Old paths that no course material imports any more: importing them warns.
+DEPRECATED = {"auvlab.qp_solver", "auvlab.qp_polish", "auvlab.mpc_arguments"}
+
+
+def fresh_import(path: str):
+    """Import ``path`` as a first import would (the module is not yet in sys.modules)."""
+    sys.modules.pop(path, None)
+    return importlib.import_module(path)
+
+
 @pytest.mark.parametrize("path", sorted(OLD_PUBLIC_NAMES))
 def test_old_module_paths_export_the_same_objects(path):
-    module = importlib.import_module(path)
+    if path in DEPRECATED:
+        with pytest.warns(DeprecationWarning, match=f"{path} is deprecated: import from"):
+            module = fresh_import(path)
+    else:  # the paths exercises and notebooks import stay silent
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            module = fresh_import(path) if path != "auvlab.mpc" else importlib.import_module(path)
     for name in OLD_PUBLIC_NAMES[path]:
         assert name in module.__all__, f"{path}.__all__ lost {name}"
         assert getattr(module, name) is new_home(name), f"{path}.{name} is another object"
+
+
+def test_from_the_package_import_an_old_module_and_an_unknown_one():
+    from auvlab import qp_builder
+
+    assert qp_builder.state_constraints is mpc.state_constraints
+    assert auvlab.qp_builder is sys.modules["auvlab.qp_builder"]
+    with pytest.raises(ImportError):
+        from auvlab import qp_nothing  # noqa: F401
 
 
 def test_the_package_exports_are_the_subpackage_objects():

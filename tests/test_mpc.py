@@ -342,7 +342,7 @@ def test_default_solver_has_the_exact_fallback_and_reports_it(paper_start):
     _, info = mpc.step(x0, u0)
     assert info.success and info.qp_solver == "proxsuite"
     # A solver that always stops early: the fallback answers, the step still succeeds.
-    from auvlab.qp_solver import QPSolver
+    from auvlab.mpc import QPSolver
 
     mpc = paper_controller(5, solver=QPSolver(max_iter=1, fallback="daqp"))
     u, info = mpc.step(x0, u0)

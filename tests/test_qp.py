@@ -314,7 +314,7 @@ def test_argument_validation():
 
 
 def test_polish_returns_the_exact_minimizer_from_rough_multipliers():
-    from auvlab.qp_solver import polish
+    from auvlab.mpc.solvers import polish
 
     data, kw = mpc_problem(3)
     qp = build(data, kw)

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ...exceptions import ConfigurationError
-from ...qp_builder import rate_bounds_per_step
+from ...mpc.qp import rate_bounds_per_step
 
 __all__ = ["samples_to_undo"]
 
