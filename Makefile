@@ -80,6 +80,11 @@ grade: $(BASE_STAMP)
 notebooks: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python scripts/execute_notebooks.py $(NB)
 
+# code lines of auvlab/ per module (no docstrings, comments, blanks); make loc BASE=4781bc6 compares
+.PHONY: loc
+loc:
+	$(PY) scripts/count_loc.py auvlab $(if $(BASE),--base $(BASE))
+
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -e ".[dev,bench]" $(PIN)
 	$(BIN)/python benchmarks/run_all.py
