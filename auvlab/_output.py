@@ -51,7 +51,7 @@ class OutputBusyError(ConfigurationError):
     """Another process is writing into the same output folder."""
 
 
-def check_output_dir(path: object, name: str = "out_dir") -> Path:
+def check_output_dir(path: str | os.PathLike[str], name: str = "out_dir") -> Path:
     """The absolute output folder for ``path``, after every check that needs no simulation.
 
     Raises
@@ -91,7 +91,7 @@ def check_output_dir(path: object, name: str = "out_dir") -> Path:
     return out
 
 
-def _probe_writable(folder: Path, name: str, path: object) -> None:
+def _probe_writable(folder: Path, name: str, path: str | os.PathLike[str]) -> None:
     """Create and remove a folder in ``folder`` (``os.access`` says yes to root on read-only)."""
     try:
         probe = tempfile.mkdtemp(prefix=".auvlab-probe-", dir=folder)

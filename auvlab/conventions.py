@@ -128,7 +128,9 @@ def _index(name: str, names: tuple[str, ...], what: str) -> int:
     raise ConfigurationError(f"{what}: expected one of {list(names)}, got {name!r}")
 
 
-def name_indices(names: object, available: Sequence[str], what: str) -> tuple[int, ...]:
+def name_indices(
+    names: Sequence[str] | str | None, available: Sequence[str], what: str
+) -> tuple[int, ...]:
     """Indices in ``available`` of a name or a list of distinct names (None: all of them).
 
     Raises
@@ -147,7 +149,7 @@ def name_indices(names: object, available: Sequence[str], what: str) -> tuple[in
     if isinstance(names, str):
         names = [names]
     try:
-        chosen = list(names)  # type: ignore[call-overload]
+        chosen = list(names)
     except TypeError:
         raise ConfigurationError(
             f"{what}: expected a list of names from {list(available)}, got {names!r}"

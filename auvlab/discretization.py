@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numbers
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any, TypeAlias, cast
 
 import numpy as np
 import scipy.linalg
@@ -47,6 +47,11 @@ from .exceptions import ConfigurationError, DimensionError
 
 if TYPE_CHECKING:
     import control as ct
+
+    from .linearization import AffineModel
+
+    Model: TypeAlias = ArrayLike | AffineModel | ct.StateSpace
+    """A continuous model: the matrix A (with B), an AffineModel or a control.StateSpace."""
 
 __all__ = ["DiscreteAffineModel", "discretize", "euler_discretize"]
 
@@ -120,9 +125,9 @@ class DiscreteAffineModel:
         return ct.ss(self.F, self.G, C, D, self.dt, **kw)
 
 
-def _unpack(A: Any, B: object, drift: object) -> dict[str, object]:
+def _unpack(A: Any, B: ArrayLike | None, drift: ArrayLike | None) -> dict[str, Any]:
     """Turn the accepted argument forms into matrices plus the metadata to carry over."""
-    meta: dict[str, object] = {}
+    meta: dict[str, Any] = {}
     if is_control_instance(A, "StateSpace"):
         if not A.isctime():
             raise ConfigurationError(
@@ -165,8 +170,8 @@ def _unpack(A: Any, B: object, drift: object) -> dict[str, object]:
 
 
 def _validated(
-    A: object, B: object, dt: object, drift: object
-) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, dict[str, object]]:
+    A: Model, B: ArrayLike | None, dt: float | None, drift: ArrayLike | None
+) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, dict[str, Any]]:
     is_model = is_control_instance(A, "StateSpace") or hasattr(A, "drift")
     if is_model and dt is None and isinstance(B, numbers.Real) and not isinstance(B, bool):
         B, dt = None, B  # discretize(model, 0.25): the sample time given positionally
@@ -185,7 +190,10 @@ def _validated(
 
 
 def discretize(
-    A: object, B: object = None, dt: float | None = None, drift: object = None
+    A: Model,
+    B: ArrayLike | None = None,
+    dt: float | None = None,
+    drift: ArrayLike | None = None,
 ) -> DiscreteAffineModel:
     """Exact zero-order-hold discretization of ``x̃̇ = A x̃ + B ũ + d``.
 
@@ -246,7 +254,7 @@ def discretize(
     with np.errstate(all="ignore"):
         F, G, h = _zoh(Am, Bm, dtf, dv)
     _check_zoh(F, G, h, Am, Bm, dtf)
-    return DiscreteAffineModel(F=F, G=G, h=h, dt=dtf, **meta)  # type: ignore[arg-type]
+    return DiscreteAffineModel(F=F, G=G, h=h, dt=dtf, **meta)
 
 
 def _check_zoh(
@@ -279,7 +287,7 @@ def _zoh(
 
 
 def _zoh_arrays(
-    A: object, B: object, dt: object, drift: object
+    A: Model, B: ArrayLike | None, dt: float | None, drift: ArrayLike | None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | None:
     """The common call with float arrays of matching shapes, checked in a few operations.
 
@@ -311,7 +319,10 @@ def _zoh_arrays(
 
 
 def euler_discretize(
-    A: object, B: object = None, dt: float | None = None, drift: object = None
+    A: Model,
+    B: ArrayLike | None = None,
+    dt: float | None = None,
+    drift: ArrayLike | None = None,
 ) -> DiscreteAffineModel:
     """Forward-Euler discretization ``F = I + AΔt, G = BΔt, h = dΔt`` (for comparison only).
 
@@ -332,5 +343,5 @@ def euler_discretize(
         G=Bm * dtf,
         h=dv * dtf,
         dt=dtf,
-        **meta,  # type: ignore[arg-type]
+        **meta,
     )

@@ -48,7 +48,13 @@ from .exceptions import ConfigurationError
 from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
 from .vehicles.npsauv import NPSAUV
 
-__all__ = ["CURRENT_RATE_STEP", "CurrentPlant", "current_plant", "state_derivative_in_current"]
+__all__ = [
+    "CURRENT_RATE_STEP",
+    "Current",
+    "CurrentPlant",
+    "current_plant",
+    "state_derivative_in_current",
+]
 
 CURRENT_RATE_STEP = 1e-4
 """Time step [s] of the central difference that gives dv_c^n/dt of a time-varying current."""
@@ -61,8 +67,11 @@ MAX_CURRENT = 10.0
 
 _NED = ("north", "east", "down")
 
+Current = ArrayLike | Callable[[float], ArrayLike]
+"""An ocean current: its NED velocity (3,) [m/s], or a function of the time t [s] returning it."""
 
-def _checked_current(value: object, name: str) -> np.ndarray:
+
+def _checked_current(value: ArrayLike, name: str) -> np.ndarray:
     vc = as_vector(value, name, 3, labels=_NED)
     i = int(np.argmax(np.abs(vc)))
     if abs(vc[i]) > MAX_CURRENT:
@@ -71,10 +80,6 @@ def _checked_current(value: object, name: str) -> np.ndarray:
             f"{vc[i]:g} m/s {_NED[i]} (cm/s or knots where m/s are expected?)"
         )
     return vc
-
-
-def _constant_current(current: object) -> np.ndarray:
-    return _checked_current(current, "current")
 
 
 class CurrentPlant:
@@ -87,15 +92,15 @@ class CurrentPlant:
         The current's NED velocity [m/s], or a function ``t -> (3,)``.
     """
 
-    def __init__(self, current: object, vehicle: NPSAUV | None = None) -> None:
+    def __init__(self, current: Current, vehicle: NPSAUV | None = None) -> None:
         self.vehicle = check_vehicle(vehicle)
         self._model = CurrentModel(FastModel.of(self.vehicle))
         if callable(current):
-            self.current: np.ndarray | Callable[[float], object] = current
+            self.current: np.ndarray | Callable[[float], ArrayLike] = current
             self._constant = None
             self.velocity(0.0)  # fail now, naming the argument, not inside the integration
         else:
-            self._constant = _constant_current(current)
+            self._constant = _checked_current(current, "current")
             self._constant.flags.writeable = False
             self.current = self._constant
 
@@ -125,7 +130,7 @@ class CurrentPlant:
         return f"CurrentPlant(current={what!r}, variant={self.vehicle.variant!r})"
 
 
-def current_plant(current: object, vehicle: NPSAUV | None = None) -> CurrentPlant:
+def current_plant(current: Current, vehicle: NPSAUV | None = None) -> CurrentPlant:
     """A plant ``(t, x, u) -> ẋ`` of the vehicle in an ocean current.
 
     Parameters
@@ -186,7 +191,7 @@ def current_plant(current: object, vehicle: NPSAUV | None = None) -> CurrentPlan
 def state_derivative_in_current(
     x: ArrayLike,
     u: ArrayLike,
-    current: object,
+    current: ArrayLike,
     current_rate: ArrayLike | None = None,
     vehicle: NPSAUV | None = None,
 ) -> np.ndarray:
@@ -235,7 +240,7 @@ def state_derivative_in_current(
     vehicle = check_vehicle(vehicle)
     xv = as_vector(x, "x", N_STATES, labels=STATES)
     uv = as_vector(u, "u", N_INPUTS, labels=INPUTS)
-    vc = _constant_current(current)
+    vc = _checked_current(current, "current")
     if current_rate is None:
         ac = _ZERO3
     else:

@@ -36,7 +36,7 @@ from .vehicles.npsauv import NPSAUV, forces
 __all__ = ["check_vehicle", "kinematics_rates", "state_derivative", "state_derivative_batch"]
 
 
-def check_vehicle(vehicle: object, name: str = "vehicle") -> NPSAUV:
+def check_vehicle(vehicle: NPSAUV | None, name: str = "vehicle") -> NPSAUV:
     """Return ``vehicle``, or the default :class:`~auvlab.vehicles.NPSAUV` for ``None``.
 
     Raises
@@ -117,7 +117,7 @@ def state_derivative(x: ArrayLike, u: ArrayLike, vehicle: NPSAUV | None = None) 
     return check_finite_result(xdot, "state_derivative", overflow_cause(x, u))
 
 
-def integrator_derivative(x: object, u: object, vehicle: NPSAUV) -> np.ndarray:
+def integrator_derivative(x: ArrayLike, u: ArrayLike, vehicle: NPSAUV) -> np.ndarray:
     """ẋ for an adaptive ODE solver: shapes and finiteness checked, no range checks.
 
     An adaptive integrator (``scipy.integrate.solve_ivp`` inside

@@ -38,7 +38,7 @@ THETA_SINGULARITY_MARGIN = 1e-6
 """How close (rad) to θ = ±90° :func:`euler_rate_matrix` refuses to evaluate."""
 
 
-def _angle(value: object, name: str) -> float:
+def _angle(value: float, name: str) -> float:
     return float(as_vector(value, name, 1)[0])
 
 

@@ -48,6 +48,7 @@ from .conventions import INPUTS, STATES, StateIdx, name_indices
 from .dynamics import check_vehicle, state_derivative_batch
 from .exceptions import ConfigurationError, NonFiniteError
 from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
+from .vehicles.npsauv import NPSAUV
 
 if TYPE_CHECKING:
     import control as ct
@@ -122,7 +123,7 @@ class AffineModel:
 
 
 def linearize(
-    vehicle_or_sys: object,
+    vehicle_or_sys: NPSAUV | ct.NonlinearIOSystem | None,
     x0: ArrayLike,
     u0: ArrayLike,
     *,

@@ -51,7 +51,7 @@ import math
 import os
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -68,6 +68,10 @@ from .model import TRIM_MAX_SPEED, trim
 from .mpc import MPCController
 from .simulate import ClosedLoopResult, simulate_closed_loop, step_record_bytes
 from .vehicles.npsauv import NPSAUV
+
+if TYPE_CHECKING:
+    from multiprocessing.connection import Connection
+    from multiprocessing.context import ForkServerContext, SpawnContext
 
 __all__ = [
     "PAPER_Q",
@@ -381,20 +385,13 @@ def _check_scenario(sc: PaperScenario) -> None:
     check_work_size(
         "horizons", worst, _qp_bytes(worst, nu), seconds=n_steps * _step_seconds(worst, nu)
     )
-    per_step = sum(step_record_bytes(_Horizon(Np)) for Np in sc.horizons)
+    per_step = sum(step_record_bytes(Np) for Np in sc.horizons)
     check_work_size(
         "t_final",
         sc.t_final,
         n_steps * per_step,
         seconds=n_steps * sum(_step_seconds(Np, nu) for Np in sc.horizons),
     )
-
-
-class _Horizon:
-    """A stand-in with ``Np`` for :func:`auvlab.simulate.step_record_bytes`."""
-
-    def __init__(self, Np: int) -> None:
-        self.Np = Np
 
 
 def _qp_bytes(Np: int, nu: int) -> float:
@@ -655,7 +652,7 @@ def _run_parallel(
     # the whole CLI run 7.2 s with fork, 7.4 s with forkserver, 8.7 s with spawn.
     starts = multiprocessing.get_all_start_methods()
     method = "forkserver" if "forkserver" in starts else "spawn"
-    ctx = multiprocessing.get_context(method)
+    ctx = cast("ForkServerContext | SpawnContext", multiprocessing.get_context(method))
     pending = sorted(scenario.horizons, reverse=True)
     running: dict[Any, tuple[int, Any, Any]] = {}  # result connection -> (Np, process, alive)
     out: dict[int, tuple[ClosedLoopResult, dict[str, Any]]] = {}
@@ -673,7 +670,7 @@ def _run_parallel(
                 send.close()
                 alive_r.close()
                 running[recv] = (Np, proc, alive_w)
-            for conn in wait(list(running)):
+            for conn in cast("list[Connection]", wait(list(running))):
                 Np, proc, alive_w = running.pop(conn)
                 try:
                     status, value = conn.recv()
@@ -716,9 +713,9 @@ def _stop_workers(running: dict[Any, tuple[int, Any, Any]], method: str) -> None
     if method == "forkserver":
         from multiprocessing import forkserver
 
-        server = forkserver._forkserver
-        if server._forkserver_pid is not None:
-            server._stop()
+        server = forkserver._forkserver  # CPython internals, not in the stubs:
+        if server._forkserver_pid is not None:  # type: ignore[attr-defined]
+            server._stop()  # type: ignore[attr-defined]
 
 
 def _die_with_parent() -> None:
@@ -728,11 +725,11 @@ def _die_with_parent() -> None:
     try:
         from multiprocessing import forkserver
 
-        server = forkserver._forkserver
-        fd = server._forkserver_alive_fd
+        server = forkserver._forkserver  # CPython internals, not in the stubs:
+        fd = server._forkserver_alive_fd  # type: ignore[attr-defined]
         if fd is not None:
             os.close(fd)
-            server._forkserver_alive_fd = None
+            server._forkserver_alive_fd = None  # type: ignore[attr-defined]
     except (ImportError, AttributeError, OSError):  # pragma: no cover - other platforms
         pass
     try:

@@ -57,7 +57,7 @@ def _system(
     return Am, Bm, as_matrix(C, "C", (None, n))
 
 
-def _horizons(Np: object, Nc: object) -> tuple[int, int]:
+def _horizons(Np: int, Nc: int | None) -> tuple[int, int]:
     Np_i = check_int(Np, "Np", minimum=1)
     Nc_i = Np_i if Nc is None else check_int(Nc, "Nc", minimum=1)
     if Nc_i > Np_i:
@@ -320,7 +320,7 @@ def _check_F_Phi(F: ArrayLike, Phi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     return Fm, Pm
 
 
-def _check_nu(n_inputs: object, Phi: np.ndarray) -> int:
+def _check_nu(n_inputs: int, Phi: np.ndarray) -> int:
     nu = check_int(n_inputs, "n_inputs", minimum=1)
     if Phi.shape[1] % nu:
         raise DimensionError(

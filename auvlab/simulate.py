@@ -39,7 +39,7 @@ from ._validation import (
     check_work_size,
 )
 from .conventions import INPUTS, N_INPUTS, N_STATES, STATES, StateIdx
-from .disturbances import current_plant
+from .disturbances import Current, current_plant
 from .dynamics import check_vehicle
 from .exceptions import (
     ConfigurationError,
@@ -175,7 +175,7 @@ def _rk4_plant(
     return x
 
 
-def _checked_plant(plant: object) -> Plant:
+def _checked_plant(plant: Callable[[float, np.ndarray, np.ndarray], ArrayLike]) -> Plant:
     """Wrap a user's plant: copies of x and u in, a (12,) float array out (else DimensionError)."""
     if not callable(plant):
         raise ConfigurationError(
@@ -210,7 +210,7 @@ MAX_SUBSTEPS = 10_000
 """Largest number of RK4 substeps per sample (more is a typo, and hours of computing)."""
 
 
-def _check_substeps(substeps: object) -> int:
+def _check_substeps(substeps: int) -> int:
     substeps = check_int(substeps, "substeps", minimum=1)
     if substeps > MAX_SUBSTEPS:
         raise ConfigurationError(f"substeps: expected an integer <= {MAX_SUBSTEPS}, got {substeps}")
@@ -221,18 +221,18 @@ STEP_SECONDS_ESTIMATE = 1e-3
 """A rough cost of one closed-loop sample [s] (MPC step and plant), for the size estimate."""
 
 
-def step_record_bytes(controller: object) -> int:
+def step_record_bytes(Np: int | None) -> int:
     """Memory kept per simulated sample: the logged state and input plus the step's info record.
 
-    An MPC step record holds its plan and predictions (about 150 bytes per horizon step, plus a
-    fixed part); a controller without a horizon is counted as a short one.
+    An MPC step record holds its plan and predictions (about 150 bytes per horizon step ``Np``,
+    plus a fixed part); a controller without a horizon (``Np`` not a positive int) is counted as
+    a short one.
     """
-    Np = getattr(controller, "Np", None)
     horizon = Np if isinstance(Np, int) and Np > 0 else 10
     return 8 * (N_STATES + N_INPUTS) + 1024 + 160 * horizon
 
 
-def _initial_state(x0: object) -> np.ndarray:
+def _initial_state(x0: ArrayLike) -> np.ndarray:
     """x0 checked: shape, finite, pitch in radians and away from ±90°."""
     x0 = as_vector(x0, "x0", N_STATES, labels=STATES)
     theta = x0[StateIdx.THETA]
@@ -269,7 +269,7 @@ def _raise_state_problem(
     )
 
 
-def _controller_input(u_k: object, t: float, finite: bool = True) -> np.ndarray:
+def _controller_input(u_k: ArrayLike, t: float, finite: bool = True) -> np.ndarray:
     """Check the controller's answer: a (5,) input vector, planes in radians.
 
     Finite unless ``finite=False`` (``stop_on_nonfinite=False``: the NaN then reaches the state,
@@ -285,7 +285,9 @@ def _controller_input(u_k: object, t: float, finite: bool = True) -> np.ndarray:
     return check_plane_angles(arr, name, INPUTS)
 
 
-def _resolve_plant(plant: object, current: object, vehicle: NPSAUV) -> tuple[Plant, str]:
+def _resolve_plant(
+    plant: Plant | None, current: Current | None, vehicle: NPSAUV
+) -> tuple[Plant, str]:
     """The plant to integrate and its description for ``meta`` ("nominal": the fast model)."""
     if plant is not None and current is not None:
         raise ConfigurationError(
@@ -453,7 +455,7 @@ def simulate_open_loop(
     dt: float,
     *,
     substeps: int = 5,
-    current: object | None = None,
+    current: Current | None = None,
     plant: Plant | None = None,
 ) -> ClosedLoopResult:
     """Integrate the nonlinear model under a given input sequence held over each sample.
@@ -541,7 +543,7 @@ def simulate_closed_loop(
     progress: bool = False,
     label: str = "",
     stop_on_nonfinite: bool = True,
-    current: object | None = None,
+    current: Current | None = None,
     plant: Plant | None = None,
 ) -> ClosedLoopResult:
     """Run ``controller`` against the nonlinear plant from ``(x0, u0)`` for ``t_final`` seconds.
@@ -643,7 +645,7 @@ def simulate_closed_loop(
     check_work_size(
         "t_final",
         t_final,
-        n_steps * step_record_bytes(controller),
+        n_steps * step_record_bytes(getattr(controller, "Np", None)),
         seconds=n_steps * STEP_SECONDS_ESTIMATE,
     )
     x = np.full((N_STATES, n_steps + 1), np.nan)

@@ -93,7 +93,12 @@ _ZERO_TOLERANCE = 1e-11
 
 
 def signals(
-    vehicle: NPSAUV, X: np.ndarray, U: np.ndarray, st: object, ctsf: object, ctcf: object
+    vehicle: NPSAUV,
+    X: np.ndarray,
+    U: np.ndarray,
+    st: np.ndarray | float,
+    ctsf: np.ndarray | float,
+    ctcf: np.ndarray | float,
 ) -> np.ndarray:
     u = X[6]
     thrust, u_eps, u2_eps = propeller_terms(vehicle, u, U[4])

@@ -111,7 +111,7 @@ class FastModel:
         entry = _SHARED.get(key)
         if entry is None or entry[0]() is not vehicle:
 
-            def forget(_: object, k: int = key) -> None:
+            def forget(_: weakref.ref[NPSAUV], k: int = key) -> None:
                 _SHARED.pop(k, None)
 
             entry = (weakref.ref(vehicle, forget), cls(vehicle))

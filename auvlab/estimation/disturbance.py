@@ -57,6 +57,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validation import as_matrix, as_vector, check_positive
 from ..conventions import INPUTS, N_INPUTS, N_STATES, STATES
@@ -146,7 +147,7 @@ class DisturbanceModel:
         for j, r in enumerate(rows):
             self.E[STATES.index(r), j] = 1.0
 
-    def linearization(self, xi: object, u: object) -> AugmentedLinearization:
+    def linearization(self, xi: ArrayLike, u: ArrayLike) -> AugmentedLinearization:
         """Exact Jacobian and derivative of the augmented model at (ξ, u).
 
         Parameters
@@ -200,9 +201,9 @@ class Detectability:
 
 
 def detectability(
-    A: object,
-    E: object,
-    C: object,
+    A: ArrayLike,
+    E: ArrayLike,
+    C: ArrayLike,
     *,
     dt: float,
     keep: Sequence[int] | None = None,
@@ -299,7 +300,7 @@ class AUVEstimator:
     def __init__(
         self,
         sensors: SensorModel,
-        x0: object,
+        x0: ArrayLike,
         *,
         dt: float,
         vehicle: NPSAUV | None = None,
@@ -308,7 +309,7 @@ class AUVEstimator:
         accel_std: float = 1e-4,
         disturbance_std: float = 1e-4,
         kinematic_std: float = 1e-5,
-        initial_std: object | None = None,
+        initial_std: ArrayLike | None = None,
         min_noise_std: float = 1e-6,
     ) -> None:
         if not isinstance(sensors, SensorModel):
@@ -368,7 +369,7 @@ class AUVEstimator:
         """(12 + nd,) standard deviations of the estimate (√diag P)."""
         return np.sqrt(np.clip(np.diag(self.ekf.P), 0.0, None))
 
-    def update(self, y: object, k: int | None = None) -> np.ndarray:
+    def update(self, y: ArrayLike, k: int | None = None) -> np.ndarray:
         """Measurement update with y_k at instant k (default: one more than last time).
 
         Returns the state estimate x̂_{k|k} (12,).
@@ -379,7 +380,7 @@ class AUVEstimator:
         self._k = k + 1
         return self.x_hat
 
-    def predict(self, u: object) -> np.ndarray:
+    def predict(self, u: ArrayLike) -> np.ndarray:
         """Time update with the input u_k (5,) applied until the next instant; returns x̂⁻."""
         uv = as_vector(u, "u", N_INPUTS, labels=INPUTS)
         return self.ekf.predict(uv)[:N_STATES]

@@ -38,6 +38,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 import scipy.linalg
+from numpy.typing import ArrayLike
 
 from .._validation import as_matrix, as_vector, check_positive
 from ..discretization import discretize
@@ -53,7 +54,7 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def _psd(M: object, name: str, n: int) -> np.ndarray:
+def _psd(M: ArrayLike, name: str, n: int) -> np.ndarray:
     """A symmetric positive semi-definite (n, n) matrix, or an auvlab error naming it."""
     A = np.asarray(as_matrix(M, name, (n, n)), dtype=float)
     if not np.allclose(A, A.T, rtol=1e-10, atol=1e-14):
@@ -100,11 +101,11 @@ class ExtendedKalmanFilter:
         self,
         model: Linearization,
         *,
-        x0: object,
-        P0: object,
-        Q: object,
-        C: object,
-        R: object,
+        x0: ArrayLike,
+        P0: ArrayLike,
+        Q: ArrayLike,
+        C: ArrayLike,
+        R: ArrayLike,
         dt: float,
         angle_rows: Sequence[int] = (),
     ) -> None:
@@ -135,7 +136,7 @@ class ExtendedKalmanFilter:
         self.innovation = np.zeros(ny)
         """The last innovation y − C x̂⁻ (rows not measured: 0)."""
 
-    def update(self, y: object, available: object | None = None) -> np.ndarray:
+    def update(self, y: ArrayLike, available: ArrayLike | None = None) -> np.ndarray:
         """Measurement update with y_k; returns the updated estimate x̂_{k|k} (a copy).
 
         Parameters
@@ -168,7 +169,7 @@ class ExtendedKalmanFilter:
         self.innovation[rows] = e
         return self.x.copy()
 
-    def predict(self, u: object) -> np.ndarray:
+    def predict(self, u: ArrayLike) -> np.ndarray:
         """Time update over one sample with the input ``u`` held; returns x̂⁻_{k+1} (a copy)."""
         uv = as_vector(u, "u")
         A, B, f = self.model(self.x, uv)

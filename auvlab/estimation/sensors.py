@@ -52,6 +52,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validation import as_vector, check_int, check_positive
 from ..conventions import N_STATES, STATES
@@ -178,7 +179,7 @@ class SensorModel:
             due.update({s: fresh for s in sensor.states})
         return np.array([due[s] for s in self.labels])
 
-    def measure(self, x: object, rng: np.random.Generator | None = None) -> np.ndarray:
+    def measure(self, x: ArrayLike, rng: np.random.Generator | None = None) -> np.ndarray:
         """A measurement ``y = C x + v`` (ny,) of the true state ``x`` (12,).
 
         Parameters

@@ -236,8 +236,8 @@ def diagnose(
                 out.append(("rows", f"the rows are right but in the wrong order ({where})"))
     outside = np.abs(actual - expected) > atol + rtol * np.abs(expected)
     if int(outside.sum()) == 1 and actual.size > 1:
-        where = tuple(int(i) for i in np.argwhere(outside)[0])
-        out.append(("one_entry", f"only one entry is wrong, at index {_index_text(where)}"))
+        index = tuple(int(i) for i in np.argwhere(outside)[0])
+        out.append(("one_entry", f"only one entry is wrong, at index {_index_text(index)}"))
     return out
 
 

@@ -288,9 +288,10 @@ def find_exercise(
     'ex01_kinematics'
     """
     as_path = Path(name)
-    if as_path.is_dir() and _DIR_RE.match(as_path.resolve().name):
+    found = _DIR_RE.match(as_path.resolve().name) if as_path.is_dir() else None
+    if found is not None:
         path = as_path.resolve()
-        return Exercise(name=path.name, number=int(_DIR_RE.match(path.name).group(1)), path=path)
+        return Exercise(name=path.name, number=int(found.group(1)), path=path)
     number = parse_exercise_name(str(name))
     available = list_exercises(exercises_dir)
     matches = [ex for ex in available if ex.number == number]

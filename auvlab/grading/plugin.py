@@ -52,7 +52,7 @@ import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
-from types import ModuleType
+from types import FrameType, ModuleType
 from typing import IO, Any
 
 import pytest
@@ -106,7 +106,7 @@ class StudentImportError(Exception):
 # timeouts
 
 
-def _on_alarm(signum: int, frame: object) -> None:
+def _on_alarm(signum: int, frame: FrameType | None) -> None:
     raise GradingTimeout()
 
 
@@ -192,9 +192,11 @@ def classify_exception(
         return "error", f"grading problem: {exc}"
     if isinstance(exc, ProxyImportError):
         return ("timeout" if exc.timed_out else "error"), str(exc)
-    if getattr(exc, "remote_exit", None) is not None:
-        return "error", f"your code called sys.exit({exc.remote_exit}){_where(entries)}"
-    if remote is not None and isinstance(exc, OSError) and exc.remote_errno == errno.EFBIG:
+    exit_code = getattr(exc, "remote_exit", None)
+    if exit_code is not None:
+        return "error", f"your code called sys.exit({exit_code}){_where(entries)}"
+    efbig = isinstance(exc, OSError) and getattr(exc, "remote_errno", None) == errno.EFBIG
+    if remote is not None and efbig:
         return (
             "error",
             f"your code printed more than the output limit{_where(entries)}; print less",
@@ -529,9 +531,9 @@ def _import_student(state: _State, path: Path) -> ModuleType:
         raise cached
     job = path.parent.name
     if not path.is_file():
-        error = StudentImportError(f"{STUDENT_FILE} not found at {path}")
-        state.students[key] = error
-        raise error
+        missing = StudentImportError(f"{STUDENT_FILE} not found at {path}")
+        state.students[key] = missing
+        raise missing
     state.emit(event="student_import", job=job, phase="begin")
     spec = importlib.util.spec_from_file_location("student", path)
     assert spec is not None and spec.loader is not None

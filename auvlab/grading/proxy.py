@@ -455,7 +455,7 @@ class Worker:
 
     def _serve_callback(self, msg: dict[str, Any], buffers: list[bytes]) -> None:
         try:
-            key = int(msg.get("target"))
+            key = int(msg["target"])
             obj = self.handles[key]
             name = msg.get("name")
             if msg["op"] == "getattr":
@@ -580,7 +580,7 @@ class _StudentFunction:
         params = [
             inspect.Parameter(
                 name,
-                inspect._ParameterKind[kind],  # type: ignore[attr-defined]
+                inspect._ParameterKind[kind],
                 **({"default": None} if has_default else {}),
             )
             for name, kind, has_default in spec

@@ -52,6 +52,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import FrameType
 from typing import Any
 
 from ..exceptions import ConfigurationError
@@ -512,7 +513,7 @@ def grade_many(
         if previous_term is not None:
             signal.signal(signal.SIGTERM, previous_term)
     elapsed = time.monotonic() - t_start
-    reports = []
+    reports: list[GradeReport] = []
     for job, folder in zip(jobs, job_dirs, strict=True):
         items = []
         for nodeid, info in tests.items():
@@ -603,7 +604,7 @@ class GradingTerminated(BaseException):
     """SIGTERM arrived while grading: the child processes and the folder are cleaned first."""
 
 
-def _raise_terminated(signum: int, frame: object) -> None:
+def _raise_terminated(signum: int, frame: FrameType | None) -> None:
     raise GradingTerminated(f"signal {signum}")
 
 

@@ -86,7 +86,7 @@ def prctl(option: int, arg: int) -> bool:
 def child_pids(pid: int | None = None) -> list[int]:
     """Pids whose parent is ``pid`` (default: this process), read from ``/proc``."""
     me = os.getpid() if pid is None else pid
-    out = []
+    out: list[int] = []
     try:
         names = os.listdir("/proc")
     except OSError:
@@ -248,11 +248,11 @@ def zygote_main(fd: int, preload: list[str]) -> None:
             wire.send_message(sock, reply)
         elif op == "kill":
             pid = int(msg["pid"])
-            key = owner.pop(pid, None)
-            if key is None:
+            owned = owner.pop(pid, None)
+            if owned is None:
                 wire.send_message(sock, {"op": "killed", "killed": [], "left": []})
                 continue
-            tsock = templates[key][0]
+            tsock = templates[owned][0]
             socket.send_fds(tsock, [json.dumps(msg).encode("utf-8")], [])
             reply, _ = wire.recv_message(tsock)
             wire.send_message(sock, reply)

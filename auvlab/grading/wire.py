@@ -229,18 +229,18 @@ def encode(
             cls = _dataclass_origin(v)
             if cls is not None:
                 fields = {}
-                for f in dataclasses.fields(cls):
-                    if hasattr(v, f.name):
-                        fields[f.name] = enc(getattr(v, f.name), depth + 1)
+                for fld in dataclasses.fields(cls):
+                    if hasattr(v, fld.name):
+                        fields[fld.name] = enc(getattr(v, fld.name), depth + 1)
                 return {"$dc": f"{cls.__module__}:{cls.__qualname__}", "fields": fields}
             ct = sys.modules.get("control")
             if ct is not None and isinstance(v, ct.StateSpace):
                 return {
                     "$ss": {
-                        "A": enc(np.asarray(v.A), depth + 1),
-                        "B": enc(np.asarray(v.B), depth + 1),
-                        "C": enc(np.asarray(v.C), depth + 1),
-                        "D": enc(np.asarray(v.D), depth + 1),
+                        "A": array(v.A, False),
+                        "B": array(v.B, False),
+                        "C": array(v.C, False),
+                        "D": array(v.D, False),
                         "dt": enc(v.dt, depth + 1),
                         "inputs": [str(s) for s in v.input_labels],
                         "outputs": [str(s) for s in v.output_labels],
@@ -403,10 +403,10 @@ def decode(
             fields = v.get("fields")
             if not isinstance(fields, dict):
                 raise ProtocolError("a malformed dataclass")
-            names = {f.name for f in dataclasses.fields(cls)}
-            obj = object.__new__(cls)
+            known = {f.name for f in dataclasses.fields(cls)}
+            obj: Any = object.__new__(cls)
             for name, raw in fields.items():
-                if name in names:
+                if name in known:
                     object.__setattr__(obj, name, dec(raw, depth + 1))
             return obj
         if "$ss" in v:

@@ -95,7 +95,7 @@ class OffsetFreeController:
         self,
         mpc: MPCController,
         sensors: SensorModel,
-        x0: object,
+        x0: ArrayLike,
         *,
         rng: np.random.Generator | None = None,
         disturbance_rows: Sequence[str] | str | None = "auto",

@@ -215,7 +215,7 @@ class MPCProblem:
         Rm = weight_matrix(R, "R", nu)
         n_var = Nc * nu
         check_work_size("Np", Np, 8.0 * (Np * nx * (n_var + 2 * nx) + 3 * n_var * n_var))
-        Pm = Qm if terminal != "matrix" else weight_matrix(P, "P", nx)
+        Pm = Qm if P is None or isinstance(P, str) else weight_matrix(P, "P", nx)
 
         lo_u = bound_vector(u_min, "u_min", nu, -np.inf)
         hi_u = bound_vector(u_max, "u_max", nu, np.inf)
@@ -295,7 +295,7 @@ def state_indices(state_index: Sequence[int], nx: int) -> NDArray[np.intp]:
     return idx
 
 
-def weight_array(value: object, name: str) -> Array:
+def weight_array(value: ArrayLike | Mapping[str, float] | None, name: str) -> Array:
     """``value`` as a float array, or a clear error for None, a dict, text or complex."""
     if value is None:
         raise ConfigurationError(
@@ -309,7 +309,7 @@ def weight_array(value: object, name: str) -> Array:
     return as_array(value, name, finite=False)
 
 
-def weight_matrix(value: object, name: str, size: int) -> Array:
+def weight_matrix(value: ArrayLike, name: str, size: int) -> Array:
     """A (size, size) symmetric positive semidefinite weight from a vector or a matrix.
 
     Parameters
@@ -353,7 +353,7 @@ def weight_matrix(value: object, name: str, size: int) -> Array:
     return mat
 
 
-def bound_vector(value: object, name: str, size: int, default: float) -> Array:
+def bound_vector(value: ArrayLike | None, name: str, size: int, default: float) -> Array:
     """A (size,) bound vector: None -> ``default`` everywhere, a scalar is broadcast, ±inf allowed.
 
     Raises

@@ -38,6 +38,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validation import as_matrix, as_vector, check_int, check_positive, psd_weight
 from ..conventions import INPUTS, N_INPUTS, N_STATES, StateIdx
@@ -95,19 +96,19 @@ def _index(values: Sequence[int] | np.ndarray, n: int, name: str) -> np.ndarray:
 
 
 def steady_state_target(
-    F: object,
-    G: object,
-    h: object,
-    x_lin: object,
-    u_lin: object,
+    F: ArrayLike,
+    G: ArrayLike,
+    h: ArrayLike,
+    x_lin: ArrayLike,
+    u_lin: ArrayLike,
     *,
     tracked: Sequence[int] | np.ndarray,
-    reference: object,
+    reference: ArrayLike,
     steady: Sequence[int] | np.ndarray | None = None,
-    u_min: object | None = None,
-    u_max: object | None = None,
-    x_ref: object | None = None,
-    W: object | None = None,
+    u_min: ArrayLike | None = None,
+    u_max: ArrayLike | None = None,
+    x_ref: ArrayLike | None = None,
+    W: ArrayLike | None = None,
     u_ref: object | None = None,
     R_s: object | None = None,
     relax_weight: float = 1e8,

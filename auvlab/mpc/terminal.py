@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+from numpy.typing import ArrayLike
 
 from .._validation import as_matrix, as_vector, psd_weight
 from ..exceptions import ConfigurationError, SolverError
@@ -52,7 +53,7 @@ def _index(values: Sequence[int] | np.ndarray, n: int, name: str) -> np.ndarray:
     return idx
 
 
-def cost_relevant_states(F: object, Q: object) -> np.ndarray:
+def cost_relevant_states(F: ArrayLike, Q: ArrayLike) -> np.ndarray:
     """Indices of the weighted states and of every state that influences them through F.
 
     Parameters
@@ -112,7 +113,12 @@ class TerminalCost:
 
 
 def delta_u_terminal_cost(
-    F: object, G: object, Q: object, R: object, *, index: Sequence[int] | None = None
+    F: ArrayLike,
+    G: ArrayLike,
+    Q: ArrayLike,
+    R: ArrayLike,
+    *,
+    index: Sequence[int] | None = None,
 ) -> TerminalCost:
     """DARE of ``z⁺ = [[F, G], [0, I]] z + [G; I] Δu`` with weights blkdiag(Q, 0) and R.
 
@@ -234,7 +240,7 @@ def _doubling_steps(
 
 
 def terminal_cost_terms(
-    S_last: object, e_x: object, e_u: object, P: object, Nc: int
+    S_last: ArrayLike, e_x: ArrayLike, e_u: ArrayLike, P: ArrayLike, Nc: int
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """The terminal cost z_Npᵀ P z_Np as a quadratic in the stacked moves ΔU.
 

@@ -11,13 +11,14 @@ array([0., 1., 0.])
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...exceptions import ConfigurationError
 
 __all__ = ["free_spin_axis"]
 
 
-def free_spin_axis(inertia: object) -> np.ndarray:
+def free_spin_axis(inertia: ArrayLike) -> np.ndarray:
     """Unit axis about which a body spins steadily with no moment, and stably.
 
     A body rotating at ω with v = 0 needs the moment ω × (I_b ω) (Euler's equations, the

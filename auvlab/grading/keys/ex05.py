@@ -9,13 +9,14 @@ Examples
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...exceptions import ConfigurationError
 
 __all__ = ["euler_step_limit"]
 
 
-def euler_step_limit(A: object) -> float:
+def euler_step_limit(A: ArrayLike) -> float:
     """Largest Δt for which forward Euler keeps every decaying mode of ẋ = A x decaying.
 
     Forward Euler maps an eigenvalue λ of A to 1 + λΔt (the exact map is e^{λΔt}). A mode with

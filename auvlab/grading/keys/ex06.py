@@ -9,6 +9,7 @@ Examples
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...exceptions import ConfigurationError
 from ...prediction import augment_delta_u, prediction_matrices
@@ -18,7 +19,7 @@ __all__ = ["samples_to_reach"]
 _MAX_SAMPLES = 100_000
 
 
-def samples_to_reach(A: object, B: object, C: object, fraction: float) -> int:
+def samples_to_reach(A: ArrayLike, B: ArrayLike, C: ArrayLike, fraction: float) -> int:
     """First i >= 1 at which the predicted y(k+i) after one move reaches ``fraction`` of its end.
 
     With Nc = 1 the only move Δu_0 is a step of the input, held: the first column of Wang's Φ

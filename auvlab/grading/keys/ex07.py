@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...exceptions import ConfigurationError
 from ...mpc.qp import rate_bounds_per_step
@@ -18,7 +19,9 @@ from ...mpc.qp import rate_bounds_per_step
 __all__ = ["samples_to_undo"]
 
 
-def samples_to_undo(u_prev: object, u_target: object, rate_per_s: object, dt: float) -> int:
+def samples_to_undo(
+    u_prev: ArrayLike, u_target: ArrayLike, rate_per_s: ArrayLike, dt: float
+) -> int:
     """Fewest samples in which rate-limited moves take every input from ``u_prev`` to ``u_target``.
 
     Each move is bounded by |Δu_j| <= rate·Δt (Table 2's limits are per second; a move lasts

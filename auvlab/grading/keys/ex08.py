@@ -10,6 +10,7 @@ Examples
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...exceptions import ConfigurationError
 
@@ -21,7 +22,7 @@ VERDICTS = ("decays", "grows then decays", "grows", "marginal")
 _MARGIN = 1e-9
 
 
-def perturbation_growth(J: object) -> tuple[str, float, float]:
+def perturbation_growth(J: ArrayLike) -> tuple[str, float, float]:
     """Classify how a small perturbation δx_{k+1} = J δx_k of a closed loop evolves.
 
     The spectral radius ρ(J) = max |λ_i| governs the **asymptotic** behaviour: ‖J^k‖ ~ ρ^k, so

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...exceptions import ConfigurationError
 from ...kinematics import wrap_to_pi
@@ -19,7 +20,7 @@ from ...kinematics import wrap_to_pi
 __all__ = ["crab_heading"]
 
 
-def crab_heading(speed: float, current: object, track: float) -> np.ndarray:
+def crab_heading(speed: float, current: ArrayLike, track: float) -> np.ndarray:
     """Heading ψ and speed over ground of a vehicle that holds a straight track in a current.
 
     The vehicle moves through the water at ``speed`` U along its heading (no sway, level), so
