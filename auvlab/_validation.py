@@ -182,6 +182,25 @@ def check_int(value: object, name: str, *, minimum: int | None = None) -> int:
     return value
 
 
+def check_indices(values: Sequence[int] | np.ndarray, n: int, name: str) -> np.ndarray:
+    """Return ``values`` as an int array of distinct indices in [0, n)."""
+    idx = np.asarray(values, dtype=int).reshape(-1)
+    if idx.size and (idx.min() < 0 or idx.max() >= n):
+        raise ConfigurationError(f"{name}: expected indices in [0, {n}), got {idx.tolist()}")
+    if np.unique(idx).size != idx.size:
+        raise ConfigurationError(f"{name}: indices must be distinct, got {idx.tolist()}")
+    return idx
+
+
+def check_horizons(Np: object, Nc: object) -> tuple[int, int]:
+    """Return (Np, Nc) as ints with ``1 <= Nc <= Np``; ``Nc=None`` means ``Nc = Np``."""
+    Np_i = check_int(Np, "Np", minimum=1)
+    Nc_i = Np_i if Nc is None else check_int(Nc, "Nc", minimum=1)
+    if Nc_i > Np_i:
+        raise ConfigurationError(f"Nc: expected 1 <= Nc <= Np = {Np_i}, got {Nc_i}")
+    return Np_i, Nc_i
+
+
 def check_positive(
     value: object,
     name: str,

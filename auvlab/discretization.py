@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numbers
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, TypeAlias, cast
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
 import scipy.linalg
@@ -245,12 +245,8 @@ def discretize(
     >>> dm.G.shape, round(float(dm.h[0]), 6)   # x advances 0.25 m in one sample at 1 m/s
     ((12, 2), 0.25)
     """
-    fast = _zoh_arrays(A, B, dt, drift)
-    if fast is not None:
-        F, G, h, dtf = fast
-        _check_zoh(F, G, h, cast(np.ndarray, A), cast(np.ndarray, B), dtf)  # ndarrays here
-        return DiscreteAffineModel(F=F, G=G, h=h, dt=dtf)
-    Am, Bm, dtf, dv, meta = _validated(A, B, dt, drift)
+    plain = _plain_arrays(A, B, dt, drift)
+    Am, Bm, dtf, dv, meta = plain if plain is not None else _validated(A, B, dt, drift)
     with np.errstate(all="ignore"):
         F, G, h = _zoh(Am, Bm, dtf, dv)
     _check_zoh(F, G, h, Am, Bm, dtf)
@@ -286,19 +282,19 @@ def _zoh(
     return E[:nx, :nx].copy(), E[:nx, nx : nx + nu].copy(), E[:nx, -1].copy()
 
 
-def _zoh_arrays(
+def _plain_arrays(
     A: Model, B: ArrayLike | None, dt: float | None, drift: ArrayLike | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | None:
-    """The common call with float arrays of matching shapes, checked in a few operations.
+) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, dict[str, Any]] | None:
+    """The common call (finite float arrays of matching shapes, 0 < dt < inf) in a few checks.
 
-    Returns ``None`` for anything else (models, lists, wrong shapes, non-finite entries,
-    dt <= 0), which then goes through the full validation and its error messages.
+    Returns what :func:`_validated` returns, or ``None`` for anything else (models, lists, wrong
+    shapes, non-finite entries, dt <= 0), which then goes through the full validation and its
+    error messages.
     """
     if not (type(A) is np.ndarray and type(B) is np.ndarray and type(drift) is np.ndarray):
         return None
     if not isinstance(dt, float) or not 0.0 < dt < np.inf:
         return None
-    dt = float(dt)
     if A.ndim != 2 or B.ndim != 2 or drift.ndim != 1:
         return None
     nx, nu = B.shape
@@ -306,16 +302,9 @@ def _zoh_arrays(
         return None
     if A.dtype != np.float64 or B.dtype != np.float64 or drift.dtype != np.float64:
         return None
-    M = np.zeros((nx + nu + 1, nx + nu + 1))
-    M[:nx, :nx] = A
-    M[:nx, nx : nx + nu] = B
-    M[:nx, -1] = drift
-    if not np.isfinite(M).all():
+    if not (np.isfinite(A).all() and np.isfinite(B).all() and np.isfinite(drift).all()):
         return None
-    M *= dt
-    with np.errstate(all="ignore"):
-        E = scipy.linalg.expm(M)
-    return E[:nx, :nx].copy(), E[:nx, nx : nx + nu].copy(), E[:nx, -1].copy(), dt
+    return A, B, float(dt), drift, {}
 
 
 def euler_discretize(

@@ -28,6 +28,7 @@ from ._validation import (
     as_matrix,
     as_vector,
     check_finite_result,
+    check_horizons,
     check_int,
     check_work_size,
 )
@@ -55,14 +56,6 @@ def _system(
     if C is None:
         return Am, Bm
     return Am, Bm, as_matrix(C, "C", (None, n))
-
-
-def _horizons(Np: int, Nc: int | None) -> tuple[int, int]:
-    Np_i = check_int(Np, "Np", minimum=1)
-    Nc_i = Np_i if Nc is None else check_int(Nc, "Nc", minimum=1)
-    if Nc_i > Np_i:
-        raise ConfigurationError(f"Nc: expected 1 <= Nc <= Np = {Np_i}, got {Nc_i}")
-    return Np_i, Nc_i
 
 
 def augment_delta_u(
@@ -146,7 +139,7 @@ def prediction_matrices(
     [9.2325, 3.2147]
     """
     Am, Bm, Cm = _system(A_e, B_e, C_e)
-    Np_i, Nc_i = _horizons(Np, Nc)
+    Np_i, Nc_i = check_horizons(Np, Nc)
     ny, nu = Cm.shape[0], Bm.shape[1]
     check_work_size("Np", Np, 8.0 * Np_i * ny * (Am.shape[0] + Nc_i * nu + nu))
     F = np.empty((Np_i * ny, Am.shape[0]))
@@ -245,7 +238,7 @@ def state_prediction(
         hv = np.zeros(Gm.shape[0]) if h is None else as_vector(h, "h", Gm.shape[0])
     else:
         Fm, Gm, hv = fast
-    Np_i, Nc_i = _horizons(Np, Nc)
+    Np_i, Nc_i = check_horizons(Np, Nc)
     nx, nu = Gm.shape
     check_work_size("Np", Np, 8.0 * Np_i * nx * (3 * nx + nu + Nc_i * nu + 1))
     with np.errstate(over="ignore", invalid="ignore"):

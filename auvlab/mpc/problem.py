@@ -42,7 +42,7 @@ from .._validation import (
     as_matrix,
     as_vector,
     check_choice,
-    check_int,
+    check_horizons,
     check_positive,
     check_radians,
     check_work_size,
@@ -198,10 +198,7 @@ class MPCProblem:
         InfeasibleError
             A lower bound above its upper bound, ``du_max < 0`` or ``du_min > 0``.
         """
-        Np = check_int(Np, "Np", minimum=1)
-        Nc = Np if Nc is None else check_int(Nc, "Nc", minimum=1)
-        if Nc > Np:
-            raise ConfigurationError(f"Nc: expected 1 <= Nc <= Np = {Np}, got {Nc}")
+        Np, Nc = check_horizons(Np, Nc)
         terminal = "Q" if P is None else P if isinstance(P, str) else "matrix"
         if terminal not in ("Q", "dare", "lqr", "matrix"):
             raise ConfigurationError(f"P: expected 'Q', 'dare', 'lqr' or an array, got {P!r}")

@@ -40,10 +40,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_matrix, as_vector, check_int, check_positive, psd_weight
+from .._validation import (
+    as_matrix,
+    as_vector,
+    check_indices,
+    check_int,
+    check_positive,
+    psd_weight,
+)
 from ..conventions import INPUTS, N_INPUTS, N_STATES, StateIdx
 from ..dynamics import state_derivative
-from ..exceptions import ConfigurationError, InfeasibleError, SolverError
+from ..exceptions import InfeasibleError, SolverError
 from ..jacobians import jacobian
 from ..model import trim
 from ..vehicles.npsauv import NPSAUV
@@ -84,15 +91,6 @@ class SteadyStateTarget:
     def feasible(self) -> bool:
         """True when the references are met within the input limits."""
         return self.status == "optimal"
-
-
-def _index(values: Sequence[int] | np.ndarray, n: int, name: str) -> np.ndarray:
-    idx = np.asarray(values, dtype=int).reshape(-1)
-    if idx.size and (idx.min() < 0 or idx.max() >= n):
-        raise ConfigurationError(f"{name}: expected indices in [0, {n}), got {idx.tolist()}")
-    if np.unique(idx).size != idx.size:
-        raise ConfigurationError(f"{name}: indices must be distinct, got {idx.tolist()}")
-    return idx
 
 
 def steady_state_target(
@@ -165,9 +163,9 @@ def steady_state_target(
     hv = as_vector(h, "h", nx)
     xl = as_vector(x_lin, "x_lin", nx)
     ul = as_vector(u_lin, "u_lin", nu)
-    t_idx = _index(tracked, nx, "tracked")
+    t_idx = check_indices(tracked, nx, "tracked")
     r = as_vector(reference, "reference", t_idx.size)
-    s_idx = np.arange(nx) if steady is None else _index(steady, nx, "steady")
+    s_idx = np.arange(nx) if steady is None else check_indices(steady, nx, "steady")
     lo = np.full(nu, -np.inf) if u_min is None else as_vector(u_min, "u_min", nu, finite=False)
     hi = np.full(nu, np.inf) if u_max is None else as_vector(u_max, "u_max", nu, finite=False)
     if np.any(lo > hi):

@@ -34,7 +34,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from .._validation import as_matrix, as_vector, psd_weight
+from .._validation import as_matrix, as_vector, check_indices, psd_weight
 from ..exceptions import ConfigurationError, SolverError
 
 __all__ = ["TerminalCost", "cost_relevant_states", "delta_u_terminal_cost", "terminal_cost_terms"]
@@ -42,15 +42,6 @@ __all__ = ["TerminalCost", "cost_relevant_states", "delta_u_terminal_cost", "ter
 
 # ---------------------------------------------------------------------------------------------
 # Terminal cost
-
-
-def _index(values: Sequence[int] | np.ndarray, n: int, name: str) -> np.ndarray:
-    idx = np.asarray(values, dtype=int).reshape(-1)
-    if idx.size and (idx.min() < 0 or idx.max() >= n):
-        raise ConfigurationError(f"{name}: expected indices in [0, {n}), got {idx.tolist()}")
-    if np.unique(idx).size != idx.size:
-        raise ConfigurationError(f"{name}: indices must be distinct, got {idx.tolist()}")
-    return idx
 
 
 def cost_relevant_states(F: ArrayLike, Q: ArrayLike) -> np.ndarray:
@@ -150,7 +141,7 @@ def delta_u_terminal_cost(
     Rm = psd_weight(R, "R", nu)
     if np.linalg.eigvalsh(Rm).min() <= 0:
         raise ConfigurationError("R: expected a positive definite move weight")
-    sub = cost_relevant_states(Fm, Qm) if index is None else _index(index, nx, "index")
+    sub = cost_relevant_states(Fm, Qm) if index is None else check_indices(index, nx, "index")
     k = sub.size
     Az = np.zeros((k + nu, k + nu))
     Az[:k, :k] = Fm[np.ix_(sub, sub)]
