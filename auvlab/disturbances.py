@@ -29,7 +29,6 @@ Examples
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
@@ -39,13 +38,9 @@ from ._fast import CurrentModel, FastModel
 from ._validation import (
     as_vector,
     check_finite_result,
-    check_pitch,
-    check_plane_angles,
 )
-from .conventions import INPUTS, N_INPUTS, N_STATES, STATES
-from .dynamics import check_vehicle, overflow_cause
+from .dynamics import check_state_input, check_vehicle, overflow_cause
 from .exceptions import ConfigurationError
-from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
 from .vehicles.npsauv import NPSAUV
 
 __all__ = [
@@ -238,17 +233,12 @@ def state_derivative_in_current(
     True
     """
     vehicle = check_vehicle(vehicle)
-    xv = as_vector(x, "x", N_STATES, labels=STATES)
-    uv = as_vector(u, "u", N_INPUTS, labels=INPUTS)
+    xv, uv = check_state_input(x, u)
     vc = _checked_current(current, "current")
     if current_rate is None:
         ac = _ZERO3
     else:
         ac = as_vector(current_rate, "current_rate", 3, labels=("north", "east", "down"))
-    if abs(math.cos(xv[4])) < THETA_SINGULARITY_MARGIN:
-        euler_rate_matrix(xv[3], xv[4])  # raises SingularityError naming theta
-    check_pitch(xv[4], "x['theta']", limit=2 * np.pi)
-    check_plane_angles(uv, "u", INPUTS)
     with np.errstate(over="ignore", invalid="ignore"):
         xdot = CurrentModel(FastModel.of(vehicle)).derivative(xv, uv, vc, ac)
     return check_finite_result(xdot, "state_derivative_in_current", overflow_cause(xv, uv))

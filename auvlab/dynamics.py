@@ -33,7 +33,13 @@ from .exceptions import ConfigurationError
 from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
 from .vehicles.npsauv import NPSAUV, forces
 
-__all__ = ["check_vehicle", "kinematics_rates", "state_derivative", "state_derivative_batch"]
+__all__ = [
+    "check_state_input",
+    "check_vehicle",
+    "kinematics_rates",
+    "state_derivative",
+    "state_derivative_batch",
+]
 
 
 def check_vehicle(vehicle: NPSAUV | None, name: str = "vehicle") -> NPSAUV:
@@ -106,15 +112,32 @@ def state_derivative(x: ArrayLike, u: ArrayLike, vehicle: NPSAUV | None = None) 
     0.009303
     """
     vehicle = check_vehicle(vehicle)
-    x = as_vector(x, "x", N_STATES, labels=STATES)
-    u = as_vector(u, "u", N_INPUTS, labels=INPUTS)
-    if abs(np.cos(x[4])) < THETA_SINGULARITY_MARGIN:
-        euler_rate_matrix(x[3], x[4])  # raises SingularityError naming theta
-    check_pitch(x[4], "x['theta']", limit=2 * np.pi)
-    check_plane_angles(u, "u", INPUTS)
+    x, u = check_state_input(x, u)
     with np.errstate(over="ignore", invalid="ignore"):
         xdot = state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]
     return check_finite_result(xdot, "state_derivative", overflow_cause(x, u))
+
+
+def check_state_input(
+    x: ArrayLike, u: ArrayLike, names: tuple[str, str] = ("x", "u"), pitch_limit: float = 2 * np.pi
+) -> tuple[np.ndarray, np.ndarray]:
+    """A state (12,) and an input (5,) checked as every validated evaluation of f checks them.
+
+    Shapes, finite entries, θ away from ±90° and within ``pitch_limit`` (radians, not degrees),
+    control planes within ±90°; the messages name ``names`` (``"x0['theta']"``, ...).
+
+    Raises
+    ------
+    DimensionError, NonFiniteError, SingularityError, UnitError
+    """
+    x_name, u_name = names
+    xv = as_vector(x, x_name, N_STATES, labels=STATES)
+    uv = as_vector(u, u_name, N_INPUTS, labels=INPUTS)
+    if abs(np.cos(xv[4])) < THETA_SINGULARITY_MARGIN:
+        euler_rate_matrix(xv[3], xv[4])  # raises SingularityError naming theta
+    check_pitch(xv[4], f"{x_name}['theta']", limit=pitch_limit)
+    check_plane_angles(uv, u_name, INPUTS)
+    return xv, uv
 
 
 def integrator_derivative(x: ArrayLike, u: ArrayLike, vehicle: NPSAUV) -> np.ndarray:

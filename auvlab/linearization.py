@@ -40,14 +40,11 @@ from ._fast import REL_STEP, FastModel, finite_differences
 from ._validation import (
     as_vector,
     check_choice,
-    check_pitch,
-    check_plane_angles,
     is_control_instance,
 )
-from .conventions import INPUTS, STATES, StateIdx, name_indices
-from .dynamics import check_vehicle, state_derivative_batch
+from .conventions import INPUTS, STATES, name_indices
+from .dynamics import check_state_input, check_vehicle, state_derivative_batch
 from .exceptions import ConfigurationError, NonFiniteError
-from .kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
 from .vehicles.npsauv import NPSAUV
 
 if TYPE_CHECKING:
@@ -207,12 +204,7 @@ def linearize(
     else:
         vehicle = check_vehicle(vehicle_or_sys, "vehicle_or_sys")
         state_names, all_inputs = STATES, INPUTS
-        x = as_vector(x0, "x0", len(STATES), labels=STATES)
-        u = as_vector(u0, "u0", len(INPUTS), labels=INPUTS)
-        if abs(np.cos(x[StateIdx.THETA])) < THETA_SINGULARITY_MARGIN:
-            euler_rate_matrix(x[StateIdx.PHI], x[StateIdx.THETA])  # raises, naming theta
-        check_pitch(x[StateIdx.THETA], "x0['theta']")
-        check_plane_angles(u, "u0", INPUTS)
+        x, u = check_state_input(x0, u0, ("x0", "u0"), pitch_limit=np.pi / 2)
         # exactly what the validated state_derivative(x, u, vehicle) computes, minus its checks
         drift = state_derivative_batch(x[:, None], u[:, None], vehicle)[:, 0]
 
