@@ -38,7 +38,7 @@ from ._validation import (
     check_positive,
     check_work_size,
 )
-from .conventions import INPUTS, N_INPUTS, N_STATES, STATES, StateIdx
+from .conventions import INPUTS, N_INPUTS, N_STATES, STATES, StateIdx, input_index, state_index
 from .disturbances import Current, current_plant
 from .dynamics import check_vehicle
 from .exceptions import (
@@ -364,8 +364,6 @@ class ClosedLoopResult:
 
     def state(self, name: str) -> np.ndarray:
         """The time series (N+1,) of the state called ``name``."""
-        from .conventions import state_index
-
         return self.x[state_index(name)]
 
     @property
@@ -396,8 +394,6 @@ class ClosedLoopResult:
         >>> res.t.shape, res.input("n").shape, res.input("n", hold=True).shape
         ((5,), (4,), (5,))
         """
-        from .conventions import input_index
-
         series = self.u[input_index(name)]
         if not hold:
             return series

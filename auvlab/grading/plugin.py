@@ -57,7 +57,7 @@ from typing import IO, Any
 
 import pytest
 
-from ._common import DEFAULT_TIMEOUT, MAX_OUTPUT_CHARS, STATUSES, STUDENT_FILE
+from ._common import DEFAULT_TIMEOUT, MAX_OUTPUT_CHARS, STATUSES, STUDENT_FILE, import_failure
 from .mutation import ArgumentMutatedError, GuardedModule
 from .proxy import GraderTimeout, StudentProxy, SubmissionRejected, Worker, WorkerGone, Zygote
 from .proxy import StudentImportError as ProxyImportError
@@ -556,19 +556,8 @@ def _import_student(state: _State, path: Path) -> ModuleType:
             timed_out=True,
         )
     except BaseException as exc:
-        tb = exc.__traceback__
-        line = None
-        while tb is not None:
-            if Path(tb.tb_frame.f_code.co_filename).name == STUDENT_FILE:
-                line = tb.tb_lineno
-            tb = tb.tb_next
-        at = f" at line {line}" if line else ""
-        what = (
-            f"called sys.exit({exc.code!r})"
-            if isinstance(exc, SystemExit)
-            else f"raised {type(exc).__name__}: {exc}"
-        )
-        error = StudentImportError(f"{STUDENT_FILE} could not be imported: it {what}{at}")
+        what = import_failure(exc, lambda name: Path(name).name == STUDENT_FILE)
+        error = StudentImportError(f"{STUDENT_FILE} could not be imported: it {what}")
     finally:
         if previous is None:
             sys.modules.pop("student", None)

@@ -51,6 +51,7 @@ from types import ModuleType
 from typing import Any
 
 from . import wire
+from ._common import import_failure
 from .mutation import guard_arguments
 from .static_check import STDLIB_ALLOWED
 
@@ -649,19 +650,8 @@ def _import_student(path: Path, timeout_note: str) -> tuple[ModuleType | None, s
             f"student.py could not be imported: SyntaxError at line {exc.lineno}: {exc.msg}",
         )
     except BaseException as exc:
-        line = None
-        tb = exc.__traceback__
-        while tb is not None:
-            if tb.tb_frame.f_code.co_filename == str(path):
-                line = tb.tb_lineno
-            tb = tb.tb_next
-        at = f" at line {line}" if line else ""
-        what = (
-            f"called sys.exit({exc.code!r})"
-            if isinstance(exc, SystemExit)
-            else f"raised {type(exc).__name__}: {exc}"
-        )
-        return None, f"student.py could not be imported: it {what}{at}"
+        what = import_failure(exc, lambda name: name == str(path))
+        return None, f"student.py could not be imported: it {what}"
     return module, None
 
 
