@@ -22,6 +22,8 @@ __all__ = [
     "as_vector",
     "check_choice",
     "check_finite_result",
+    "check_horizons",
+    "check_indices",
     "check_int",
     "check_pitch",
     "check_plane_angles",
@@ -29,6 +31,7 @@ __all__ = [
     "check_radians",
     "check_real",
     "check_work_size",
+    "plain_system",
     "psd_weight",
 ]
 
@@ -390,3 +393,25 @@ def psd_weight(value: object, name: str, n: int) -> np.ndarray:
     if np.linalg.eigvalsh(M).min() < -1e-12 * max(1.0, float(np.abs(M).max())):
         raise ConfigurationError(f"{name}: expected a positive semi-definite weight")
     return M
+
+
+def plain_system(
+    A: object, B: object, d: object
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(A, B, d) as given when they are finite float64 ndarrays of shapes (n, n), (n, m), (n,).
+
+    The common call of the linear-model functions, recognized in a few operations (n, m >= 1);
+    anything else returns None and goes through the full validation and its messages.
+    """
+    if not (type(A) is np.ndarray and type(B) is np.ndarray and type(d) is np.ndarray):
+        return None
+    if A.ndim != 2 or B.ndim != 2 or d.ndim != 1:
+        return None
+    n, m = B.shape
+    if A.shape != (n, n) or d.shape != (n,) or n == 0 or m == 0:
+        return None
+    if A.dtype != np.float64 or B.dtype != np.float64 or d.dtype != np.float64:
+        return None
+    if not (np.isfinite(A).all() and np.isfinite(B).all() and np.isfinite(d).all()):
+        return None
+    return A, B, d

@@ -42,6 +42,7 @@ from ._validation import (
     check_finite_result,
     check_positive,
     is_control_instance,
+    plain_system,
 )
 from .exceptions import ConfigurationError, DimensionError
 
@@ -245,8 +246,12 @@ def discretize(
     >>> dm.G.shape, round(float(dm.h[0]), 6)   # x advances 0.25 m in one sample at 1 m/s
     ((12, 2), 0.25)
     """
-    plain = _plain_arrays(A, B, dt, drift)
-    Am, Bm, dtf, dv, meta = plain if plain is not None else _validated(A, B, dt, drift)
+    plain = plain_system(A, B, drift) if isinstance(dt, float) and 0.0 < dt < np.inf else None
+    meta: dict[str, Any] = {}
+    if plain is not None and dt is not None:  # the common call: nothing to convert
+        (Am, Bm, dv), dtf = plain, dt
+    else:
+        Am, Bm, dtf, dv, meta = _validated(A, B, dt, drift)
     with np.errstate(all="ignore"):
         F, G, h = _zoh(Am, Bm, dtf, dv)
     _check_zoh(F, G, h, Am, Bm, dtf)
@@ -280,31 +285,6 @@ def _zoh(
     M *= dt
     E = scipy.linalg.expm(M)
     return E[:nx, :nx].copy(), E[:nx, nx : nx + nu].copy(), E[:nx, -1].copy()
-
-
-def _plain_arrays(
-    A: Model, B: ArrayLike | None, dt: float | None, drift: ArrayLike | None
-) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, dict[str, Any]] | None:
-    """The common call (finite float arrays of matching shapes, 0 < dt < inf) in a few checks.
-
-    Returns what :func:`_validated` returns, or ``None`` for anything else (models, lists, wrong
-    shapes, non-finite entries, dt <= 0), which then goes through the full validation and its
-    error messages.
-    """
-    if not (type(A) is np.ndarray and type(B) is np.ndarray and type(drift) is np.ndarray):
-        return None
-    if not isinstance(dt, float) or not 0.0 < dt < np.inf:
-        return None
-    if A.ndim != 2 or B.ndim != 2 or drift.ndim != 1:
-        return None
-    nx, nu = B.shape
-    if A.shape != (nx, nx) or drift.shape != (nx,) or nu == 0 or nx == 0:
-        return None
-    if A.dtype != np.float64 or B.dtype != np.float64 or drift.dtype != np.float64:
-        return None
-    if not (np.isfinite(A).all() and np.isfinite(B).all() and np.isfinite(drift).all()):
-        return None
-    return A, B, float(dt), drift, {}
 
 
 def euler_discretize(

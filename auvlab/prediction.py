@@ -31,6 +31,7 @@ from ._validation import (
     check_horizons,
     check_int,
     check_work_size,
+    plain_system,
 )
 from .exceptions import ConfigurationError, DimensionError, SingularityError
 
@@ -232,7 +233,7 @@ def state_prediction(
     >>> pred.predict([0.0], [0.0], [1.0, 1.0]).round(3).tolist()
     [[0.6, 1.7, 2.8]]
     """
-    fast = _float_arrays(F, G, h)
+    fast = plain_system(F, G, h)
     if fast is None:
         Fm, Gm = _system(F, G, names=("F", "G"))
         hv = np.zeros(Gm.shape[0]) if h is None else as_vector(h, "h", Gm.shape[0])
@@ -254,24 +255,6 @@ def state_prediction(
             "auvlab.discretize)",
         )
     return pred
-
-
-def _float_arrays(
-    F: ArrayLike, G: ArrayLike, h: ArrayLike | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """(F, G, h) if they are finite float64 ndarrays of matching shapes, else None."""
-    if not (type(F) is np.ndarray and type(G) is np.ndarray and type(h) is np.ndarray):
-        return None
-    if F.ndim != 2 or G.ndim != 2 or h.ndim != 1:
-        return None
-    nx, nu = G.shape
-    if F.shape != (nx, nx) or h.shape != (nx,) or nx == 0 or nu == 0:
-        return None
-    if F.dtype != np.float64 or G.dtype != np.float64 or h.dtype != np.float64:
-        return None
-    if not (np.isfinite(F).all() and np.isfinite(G).all() and np.isfinite(h).all()):
-        return None
-    return F, G, h
 
 
 @lru_cache(maxsize=32)
