@@ -29,6 +29,7 @@ array([[1., 0.],
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -237,33 +238,35 @@ class MPCProblem:
         soft = bool(soft) and nb > 0 and bool(np.any(np.isfinite(lo_x) | np.isfinite(hi_x)))
         penalty = check_positive(penalty, "penalty")
         slack_quadratic = check_positive(slack_quadratic, "slack_quadratic")
-        if slack_scale is None:  # each slack in fractions of its own bound
-            mag = np.maximum(
-                np.where(np.isfinite(lo_x), np.abs(lo_x), 0.0),
-                np.where(np.isfinite(hi_x), np.abs(hi_x), 0.0),
-            )
-            sigma = np.where(mag > 0, mag, 1.0)
+        # each slack in fractions of its own bound, each move in fractions of its rate limit
+        if slack_scale is None:
+            sigma = _bound_scale(lo_x, hi_x)
         else:
-            sigma = as_vector(slack_scale, "slack_scale", nb)
-        if np.any(sigma <= 0):
-            raise ConfigurationError(f"slack_scale: expected positive values, got {sigma}")
-
+            sigma = _positive_vector(slack_scale, "slack_scale", nb)
         if isinstance(scale, str):
             check_choice(scale, "scale", ("rate", "none"))
-            if scale == "rate":
-                mag = np.where(np.isfinite(lo_du), np.abs(lo_du), 0.0)
-                mag = np.maximum(mag, np.where(np.isfinite(hi_du), hi_du, 0.0))
-                s_u = np.where(mag > 0, mag, 1.0)
-            else:
-                s_u = np.ones(nu)
+            s_u = _bound_scale(lo_du, hi_du) if scale == "rate" else np.ones(nu)
         else:
-            s_u = as_vector(scale, "scale", nu)
-            if np.any(s_u <= 0):
-                raise ConfigurationError(f"scale: expected positive values, got {s_u}")
+            s_u = _positive_vector(scale, "scale", nu)
         return cls(
             Np, Nc, Qm, Rm, Pm, terminal, lo_u, hi_u, lo_du, hi_du, idx, lo_x, hi_x, soft,
             penalty, slack_quadratic, sigma, s_u, dt,
         )  # fmt: skip
+
+
+def _bound_scale(lo: Array, hi: Array) -> Array:
+    """Per entry the largest finite |bound| (1 where there is none, or it is 0)."""
+    mag = np.maximum(
+        np.where(np.isfinite(lo), np.abs(lo), 0.0), np.where(np.isfinite(hi), np.abs(hi), 0.0)
+    )
+    return np.where(mag > 0, mag, 1.0)
+
+
+def _positive_vector(value: ArrayLike, name: str, size: int) -> Array:
+    vec = as_vector(value, name, size)
+    if np.any(vec <= 0):
+        raise ConfigurationError(f"{name}: expected positive values, got {vec}")
+    return vec
 
 
 def state_indices(state_index: Sequence[int], nx: int) -> NDArray[np.intp]:
@@ -421,7 +424,7 @@ def bound_pair(value: object, what: str) -> tuple[float, float]:
     """
 
     def number(v: object) -> float:
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real) or math.isnan(v):
             raise ConfigurationError(f"{what}: expected numbers or None, got {value!r}")
         return float(v)
 
@@ -429,8 +432,6 @@ def bound_pair(value: object, what: str) -> tuple[float, float]:
         raise ConfigurationError(f"{what}: expected a (lo, hi) pair or a magnitude, got {value!r}")
     if np.ndim(value) == 0:  # type: ignore[arg-type]
         v = number(value)
-        if np.isnan(v):
-            raise ConfigurationError(f"{what}: expected numbers or None, got {value!r}")
         if v < 0:
             raise ConfigurationError(
                 f"{what}: expected a magnitude >= 0 or a (lo, hi) pair, got {v}"
@@ -442,11 +443,7 @@ def bound_pair(value: object, what: str) -> tuple[float, float]:
         lo, hi = value  # type: ignore[misc]
     except (TypeError, ValueError):
         raise ConfigurationError(f"{what}: expected a (lo, hi) pair, got {value!r}") from None
-    low = -np.inf if lo is None else number(lo)
-    high = np.inf if hi is None else number(hi)
-    if np.isnan(low) or np.isnan(high):
-        raise ConfigurationError(f"{what}: expected numbers or None, got {value!r}")
-    return low, high
+    return (-np.inf if lo is None else number(lo)), (np.inf if hi is None else number(hi))
 
 
 def bounds_by_name(
