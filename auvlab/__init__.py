@@ -97,7 +97,7 @@ from .vehicles import (
 if TYPE_CHECKING:
     from types import ModuleType
 
-    from . import grading, plotting
+    from . import estimation, grading, plotting
 
 # Old module paths. The renamed modules (``auvlab.linearize`` is now the function) are the same
 # module objects under their old names; the flat QP/MPC modules that became auvlab.mpc are loaded
@@ -140,8 +140,8 @@ _sys.meta_path.append(_MovedModules())
 
 
 def __getattr__(name: str) -> Any:
-    """``auvlab.plotting`` and ``auvlab.grading``, imported on first use (matplotlib, pytest)."""
-    if name in ("plotting", "grading"):
+    """``auvlab.plotting``, ``.grading`` (matplotlib, pytest), ``.estimation``: on first use."""
+    if name in ("plotting", "grading", "estimation"):
         return _import_module(f".{name}", __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
@@ -187,6 +187,7 @@ __all__ = [
     "crossflow_forces",
     "current_plant",
     "discretize",
+    "estimation",
     "euler_discretize",
     "euler_rate_matrix",
     "exceptions",

@@ -39,6 +39,7 @@ LAYERS: list[list[str]] = [
     ["prediction", "estimation"],
     ["mpc"],
     ["simulate"],
+    ["nonlinear"],
     ["plotting"],
     ["paper"],
     ["grading"],
@@ -73,6 +74,7 @@ SUBLAYERS: dict[str, list[list[str]]] = {
         ["offset_free"],
     ],
     "mpc.solvers": [["polish"], ["proxqp", "exact", "crosscheck"], ["solver"]],
+    "nonlinear": [["backend"], ["model"], ["controller"], ["time_optimal"]],
 }
 """Layers inside subpackages (names relative to the subpackage)."""
 
