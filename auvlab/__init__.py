@@ -95,6 +95,8 @@ from .vehicles import (
 )
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from importlib.machinery import ModuleSpec
     from types import ModuleType
 
     from . import estimation, grading, plotting
@@ -120,7 +122,9 @@ _DEPRECATED = {"qp_solver", "qp_polish", "mpc_arguments"}
 class _MovedModules(_abc.MetaPathFinder, _abc.Loader):
     """Finds and loads ``auvlab.<old name>`` for the modules of :data:`_MOVED`."""
 
-    def find_spec(self, fullname: str, path: Any = None, target: Any = None) -> Any:
+    def find_spec(
+        self, fullname: str, path: Sequence[str] | None = None, target: ModuleType | None = None
+    ) -> ModuleSpec | None:
         pkg, _, old = fullname.rpartition(".")
         if pkg != __name__ or old not in _MOVED:
             return None
