@@ -22,6 +22,8 @@ __all__ = [
     "as_vector",
     "check_choice",
     "check_finite_result",
+    "check_horizons",
+    "check_indices",
     "check_int",
     "check_pitch",
     "check_plane_angles",
@@ -29,6 +31,7 @@ __all__ = [
     "check_radians",
     "check_real",
     "check_work_size",
+    "plain_system",
     "psd_weight",
 ]
 
@@ -180,6 +183,25 @@ def check_int(value: object, name: str, *, minimum: int | None = None) -> int:
     if minimum is not None and value < minimum:
         raise ConfigurationError(f"{name}: expected an integer >= {minimum}, got {value}")
     return value
+
+
+def check_indices(values: Sequence[int] | np.ndarray, n: int, name: str) -> np.ndarray:
+    """Return ``values`` as an int array of distinct indices in [0, n)."""
+    idx = np.asarray(values, dtype=int).reshape(-1)
+    if idx.size and (idx.min() < 0 or idx.max() >= n):
+        raise ConfigurationError(f"{name}: expected indices in [0, {n}), got {idx.tolist()}")
+    if np.unique(idx).size != idx.size:
+        raise ConfigurationError(f"{name}: indices must be distinct, got {idx.tolist()}")
+    return idx
+
+
+def check_horizons(Np: object, Nc: object) -> tuple[int, int]:
+    """Return (Np, Nc) as ints with ``1 <= Nc <= Np``; ``Nc=None`` means ``Nc = Np``."""
+    Np_i = check_int(Np, "Np", minimum=1)
+    Nc_i = Np_i if Nc is None else check_int(Nc, "Nc", minimum=1)
+    if Nc_i > Np_i:
+        raise ConfigurationError(f"Nc: expected 1 <= Nc <= Np = {Np_i}, got {Nc_i}")
+    return Np_i, Nc_i
 
 
 def check_positive(
@@ -371,3 +393,25 @@ def psd_weight(value: object, name: str, n: int) -> np.ndarray:
     if np.linalg.eigvalsh(M).min() < -1e-12 * max(1.0, float(np.abs(M).max())):
         raise ConfigurationError(f"{name}: expected a positive semi-definite weight")
     return M
+
+
+def plain_system(
+    A: object, B: object, d: object
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(A, B, d) as given when they are finite float64 ndarrays of shapes (n, n), (n, m), (n,).
+
+    The common call of the linear-model functions, recognized in a few operations (n, m >= 1);
+    anything else returns None and goes through the full validation and its messages.
+    """
+    if not (type(A) is np.ndarray and type(B) is np.ndarray and type(d) is np.ndarray):
+        return None
+    if A.ndim != 2 or B.ndim != 2 or d.ndim != 1:
+        return None
+    n, m = B.shape
+    if A.shape != (n, n) or d.shape != (n,) or n == 0 or m == 0:
+        return None
+    if A.dtype != np.float64 or B.dtype != np.float64 or d.dtype != np.float64:
+        return None
+    if not (np.isfinite(A).all() and np.isfinite(B).all() and np.isfinite(d).all()):
+        return None
+    return A, B, d

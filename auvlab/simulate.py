@@ -22,7 +22,7 @@ import csv
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol, cast
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -38,8 +38,8 @@ from ._validation import (
     check_positive,
     check_work_size,
 )
-from .conventions import INPUTS, N_INPUTS, N_STATES, STATES, StateIdx
-from .disturbances import current_plant
+from .conventions import INPUTS, N_INPUTS, N_STATES, STATES, StateIdx, input_index, state_index
+from .disturbances import Current, current_plant
 from .dynamics import check_vehicle
 from .exceptions import (
     ConfigurationError,
@@ -158,15 +158,7 @@ def _rk4_step(
     x: np.ndarray, u: np.ndarray, dt: float, model: FastModel, substeps: int
 ) -> np.ndarray:
     """:func:`rk4_step` on checked arguments (the simulation loops' path)."""
-    f = model.f
-    h = dt / substeps
-    for _ in range(substeps):
-        k1 = f(x, u)
-        k2 = f(x + 0.5 * h * k1, u)
-        k3 = f(x + 0.5 * h * k2, u)
-        k4 = f(x + h * k3, u)
-        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return x
+    return _rk4_plant(lambda _, x, u: model.f(x, u), 0.0, x, u, dt, substeps)
 
 
 def _rk4_plant(
@@ -184,7 +176,7 @@ def _rk4_plant(
     return x
 
 
-def _checked_plant(plant: object) -> Plant:
+def _checked_plant(plant: Callable[[float, np.ndarray, np.ndarray], ArrayLike]) -> Plant:
     """Wrap a user's plant: copies of x and u in, a (12,) float array out (else DimensionError)."""
     if not callable(plant):
         raise ConfigurationError(
@@ -219,7 +211,7 @@ MAX_SUBSTEPS = 10_000
 """Largest number of RK4 substeps per sample (more is a typo, and hours of computing)."""
 
 
-def _check_substeps(substeps: object) -> int:
+def _check_substeps(substeps: int) -> int:
     substeps = check_int(substeps, "substeps", minimum=1)
     if substeps > MAX_SUBSTEPS:
         raise ConfigurationError(f"substeps: expected an integer <= {MAX_SUBSTEPS}, got {substeps}")
@@ -230,18 +222,18 @@ STEP_SECONDS_ESTIMATE = 1e-3
 """A rough cost of one closed-loop sample [s] (MPC step and plant), for the size estimate."""
 
 
-def step_record_bytes(controller: object) -> int:
+def step_record_bytes(Np: int | None) -> int:
     """Memory kept per simulated sample: the logged state and input plus the step's info record.
 
-    An MPC step record holds its plan and predictions (about 150 bytes per horizon step, plus a
-    fixed part); a controller without a horizon is counted as a short one.
+    An MPC step record holds its plan and predictions (about 150 bytes per horizon step ``Np``,
+    plus a fixed part); a controller without a horizon (``Np`` not a positive int) is counted as
+    a short one.
     """
-    Np = getattr(controller, "Np", None)
     horizon = Np if isinstance(Np, int) and Np > 0 else 10
     return 8 * (N_STATES + N_INPUTS) + 1024 + 160 * horizon
 
 
-def _initial_state(x0: object) -> np.ndarray:
+def _initial_state(x0: ArrayLike) -> np.ndarray:
     """x0 checked: shape, finite, pitch in radians and away from ±90°."""
     x0 = as_vector(x0, "x0", N_STATES, labels=STATES)
     theta = x0[StateIdx.THETA]
@@ -278,7 +270,7 @@ def _raise_state_problem(
     )
 
 
-def _controller_input(u_k: object, t: float, finite: bool = True) -> np.ndarray:
+def _controller_input(u_k: ArrayLike, t: float, finite: bool = True) -> np.ndarray:
     """Check the controller's answer: a (5,) input vector, planes in radians.
 
     Finite unless ``finite=False`` (``stop_on_nonfinite=False``: the NaN then reaches the state,
@@ -294,8 +286,10 @@ def _controller_input(u_k: object, t: float, finite: bool = True) -> np.ndarray:
     return check_plane_angles(arr, name, INPUTS)
 
 
-def _resolve_plant(plant: object, current: object, vehicle: NPSAUV) -> tuple[Plant | None, str]:
-    """The plant to integrate (None: the nominal fast path) and its description for ``meta``."""
+def _resolve_plant(
+    plant: Plant | None, current: Current | None, vehicle: NPSAUV
+) -> tuple[Plant, str]:
+    """The plant to integrate and its description for ``meta`` ("nominal": the fast model)."""
     if plant is not None and current is not None:
         raise ConfigurationError(
             "plant, current: expected at most one of them (build a plant in a current with "
@@ -306,7 +300,8 @@ def _resolve_plant(plant: object, current: object, vehicle: NPSAUV) -> tuple[Pla
         return p, repr(p)
     if plant is not None:
         return _checked_plant(plant), repr(plant)
-    return None, "nominal"
+    f = FastModel.of(vehicle).f
+    return (lambda _, x, u: f(x, u)), "nominal"
 
 
 @dataclass(frozen=True)
@@ -370,8 +365,6 @@ class ClosedLoopResult:
 
     def state(self, name: str) -> np.ndarray:
         """The time series (N+1,) of the state called ``name``."""
-        from .conventions import state_index
-
         return self.x[state_index(name)]
 
     @property
@@ -402,8 +395,6 @@ class ClosedLoopResult:
         >>> res.t.shape, res.input("n").shape, res.input("n", hold=True).shape
         ((5,), (4,), (5,))
         """
-        from .conventions import input_index
-
         series = self.u[input_index(name)]
         if not hold:
             return series
@@ -461,7 +452,7 @@ def simulate_open_loop(
     dt: float,
     *,
     substeps: int = 5,
-    current: object | None = None,
+    current: Current | None = None,
     plant: Plant | None = None,
 ) -> ClosedLoopResult:
     """Integrate the nonlinear model under a given input sequence held over each sample.
@@ -528,15 +519,11 @@ def simulate_open_loop(
     if plant is None:
         vehicle = check_vehicle(vehicle)
     f, description = _resolve_plant(plant, current, vehicle)
-    model = FastModel.of(vehicle) if f is None else None
     n = u.shape[1]
     x = np.empty((N_STATES, n + 1))
     x[:, 0] = x0
     for k in range(n):
-        if f is None:
-            x[:, k + 1] = _rk4_step(x[:, k], u[:, k], dt, cast(FastModel, model), substeps)
-        else:
-            x[:, k + 1] = _rk4_plant(f, k * dt, x[:, k], u[:, k], dt, substeps)
+        x[:, k + 1] = _rk4_plant(f, k * dt, x[:, k], u[:, k], dt, substeps)
         problem = _state_problem(x[:, k + 1])
         if problem:
             _raise_state_problem(problem, (k + 1) * dt, k + 1, description, x[:, k])
@@ -553,7 +540,7 @@ def simulate_closed_loop(
     progress: bool = False,
     label: str = "",
     stop_on_nonfinite: bool = True,
-    current: object | None = None,
+    current: Current | None = None,
     plant: Plant | None = None,
 ) -> ClosedLoopResult:
     """Run ``controller`` against the nonlinear plant from ``(x0, u0)`` for ``t_final`` seconds.
@@ -647,7 +634,6 @@ def simulate_closed_loop(
     if plant is None:
         check_vehicle(controller.vehicle, "controller.vehicle")
     f, description = _resolve_plant(plant, current, controller.vehicle)
-    model = FastModel.of(controller.vehicle) if f is None else None
     n_steps = round(t_final / dt)
     if n_steps < 1:
         raise ConfigurationError(
@@ -656,7 +642,7 @@ def simulate_closed_loop(
     check_work_size(
         "t_final",
         t_final,
-        n_steps * step_record_bytes(controller),
+        n_steps * step_record_bytes(getattr(controller, "Np", None)),
         seconds=n_steps * STEP_SECONDS_ESTIMATE,
     )
     x = np.full((N_STATES, n_steps + 1), np.nan)
@@ -686,10 +672,7 @@ def simulate_closed_loop(
                 x[:, k + 1] = np.nan
                 stopped = f"the controller returned a non-finite input at t = {k * dt:g} s"
                 break
-            if f is None:
-                x[:, k + 1] = _rk4_step(x[:, k], u_k, dt, cast(FastModel, model), substeps)
-            else:
-                x[:, k + 1] = _rk4_plant(f, k * dt, x[:, k], u_k, dt, substeps)
+            x[:, k + 1] = _rk4_plant(f, k * dt, x[:, k], u_k, dt, substeps)
             problem = _state_problem(x[:, k + 1])
             if problem:
                 if stop_on_nonfinite:
