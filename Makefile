@@ -69,6 +69,7 @@ test-robust: $(STAMP)
 # the issue's 300 s offset-free runs (minutes): skipped by make test
 test-slow: $(STAMP)
 	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_cli_offset_free.py -q
+	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_ex11_key.py -q
 
 paper: $(BASE_STAMP)
 	MPLBACKEND=Agg $(BIN)/auvlab paper --out results

@@ -1,0 +1,18 @@
+"""The horizon rule rounded down: a partial last sample dropped, the plan one sample short."""
+
+from __future__ import annotations
+
+import math
+
+from auvlab.grading.keys.ex11 import design  # part 1 is right
+
+__all__ = ["design", "unwind_samples"]
+
+CAUGHT_BY = ["test_unwind_samples"]
+MESSAGE_CONTAINS = {"test_unwind_samples": ["largest error 1", "rounding up"]}
+
+
+def unwind_samples(n_peak, n_final, rate_per_s, dt):
+    if not rate_per_s > 0:
+        raise ValueError(f"rate_per_s: expected > 0, got {rate_per_s}")
+    return math.floor(abs(n_peak - n_final) / (rate_per_s * dt))
