@@ -70,6 +70,7 @@ test-robust: $(STAMP)
 test-slow: $(STAMP)
 	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_cli_offset_free.py -q
 	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_design_tuned.py -q
+	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_ex11_key.py -q
 
 paper: $(BASE_STAMP)
 	MPLBACKEND=Agg $(BIN)/auvlab paper --out results
