@@ -665,6 +665,11 @@ def _run_parallel(
     starts = multiprocessing.get_all_start_methods()
     method = "forkserver" if "forkserver" in starts else "spawn"
     ctx = multiprocessing.get_context(method)
+    if method == "forkserver":
+        # the server imports auvlab once and every worker is forked from it, instead of each
+        # worker importing numpy, scipy, the solvers and auvlab again (the server is stopped
+        # at the end of every run, so each run starts a fresh one with this preload)
+        ctx.set_forkserver_preload(["auvlab.paper"])
     pending = sorted(scenario.horizons, reverse=True)
     running: dict[Any, tuple[int, Any, Any]] = {}  # result connection -> (Np, process, alive)
     out: dict[int, tuple[ClosedLoopResult, dict[str, Any]]] = {}
