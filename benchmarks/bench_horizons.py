@@ -339,7 +339,7 @@ def cold(Np: int, X: np.ndarray, U: np.ndarray, cp: Any, n_states: int) -> dict[
 def run(quick: bool = False) -> list[C.Section]:
     cp = _cvxpy()
     t_final = 10.0 if quick else 30.0
-    cases = CASES if not quick else [(10, 10), (40, 40), (160, 160), (160, 10)]
+    cases = CASES
     rows, cold_rows = [], []
     data: dict[str, Any] = {}
     worst_step, worst_ratio, worst_cvx, worst_share = 0.0, 0.0, np.inf, 1.0

@@ -34,6 +34,11 @@ PROXSUITE_STATUS: dict[str, str] = {
 """ProxSuite status names -> auvlab status strings."""
 
 
+PRIMAL_DUAL_MIN_VARIABLES = 150
+"""From this many variables (Np ≥ 75 with two inputs), ProxQP's workspaces use the primal-dual
+dense backend instead of ProxSuite's automatic choice."""
+
+
 class ProxQPSettings(Protocol):
     """The settings :class:`ProxQP` reads (those of :class:`~auvlab.mpc.solvers.QPSolver`)."""
 
@@ -61,7 +66,6 @@ class ProxQP:
         import proxsuite
 
         self._pq = proxsuite.proxqp
-        self._backend = proxsuite.proxqp.dense.DenseBackend.PrimalDualLDLT
         self.settings = settings
         self._workspaces: dict[tuple[int, int, int], tuple[Any, np.ndarray | None]] = {}
         self._failed: set[tuple[int, int, int]] = set()  # sizes whose workspace a failure dropped
@@ -94,10 +98,18 @@ class ProxQP:
         pq, opt = self._pq, self.settings
         n, n_eq, n_in = key = self._key(qp)
         lo = None if qp.G is None else np.full(n_in, -np.inf)  # one-sided rows
-        # The primal-dual factorisation: ProxSuite's automatic choice takes the primal one
-        # (H + Cᵀ C / μ, rebuilt at every change of μ) when there are many more rows than
-        # variables, which was 2-8x slower per iteration at Np = 80-160 (benchmarks/RESULTS.md).
-        ws = pq.dense.QP(n, n_eq, n_in, True, pq.dense.HessianType.Dense, self._backend)
+        # Long horizons: the primal-dual factorisation. ProxSuite's automatic choice takes the
+        # primal one (H + Cᵀ C / μ, rebuilt at every change of μ) at every size of this problem,
+        # which was 2x slower per warm solve at Np = 160 (docs/design/solver.md). Below
+        # PRIMAL_DUAL_MIN_VARIABLES the automatic choice stays: with the primal-dual one,
+        # QPSolver() at its default budget returned a first move more than 1e-6 of the rate
+        # limit off on the Np = 10 loop (the settings study of notebook A1).
+        backend = (
+            pq.dense.DenseBackend.PrimalDualLDLT
+            if n >= PRIMAL_DUAL_MIN_VARIABLES
+            else pq.dense.DenseBackend.Automatic
+        )
+        ws = pq.dense.QP(n, n_eq, n_in, True, pq.dense.HessianType.Dense, backend)
         st = ws.settings
         st.eps_abs = opt.eps_abs
         st.eps_rel = 0.0
