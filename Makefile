@@ -69,7 +69,7 @@ test-robust: $(STAMP)
 # the issue's 300 s offset-free runs (minutes): skipped by make test
 test-slow: $(STAMP)
 	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_cli_offset_free.py -q
-	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_design_tuned.py -q
+	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_design_tuned.py tests/test_design_compare.py -q
 
 paper: $(BASE_STAMP)
 	MPLBACKEND=Agg $(BIN)/auvlab paper --out results

@@ -308,6 +308,63 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------------------------
+# auvlab compare
+
+
+def _add_compare_parser(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        "compare",
+        help="every controller on the paper's step against the time-optimal limit",
+        description=(
+            "Simulate the paper's MPC (Np = 40), the tuned MPC, the LTV MPC, the nonlinear MPC, "
+            "the PI, LQR-clipped and unconstrained-MPC-clipped baselines on the paper's step, "
+            "in parallel, compute the time-optimal limit, and write DIR/comparison.json, "
+            "DIR/comparison.csv, the figures DIR/compare_*.png and the trajectories, then print "
+            "a table (auvlab.design.compare)."
+        ),
+    )
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    p.add_argument("--t-final", metavar="S", type=float, help="simulated time in s (240)")
+    p.add_argument(
+        "--current",
+        metavar=("VX", "VY", "VZ"),
+        type=float,
+        nargs=3,
+        help="constant ocean current over ground in NED (north, east, down) [m/s] (0 0 0)",
+    )
+    p.add_argument("--jobs", metavar="J", type=int, help="parallel tasks (one per CPU core)")
+    p.add_argument("--no-progress", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_compare)
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    import math
+
+    from ._output import OutputLock, check_output_dir
+    from .design.compare import run_comparison, write_comparison
+    from .exceptions import ConfigurationError
+
+    if args.t_final is not None and not (math.isfinite(args.t_final) and args.t_final > 0):
+        raise ConfigurationError(f"--t-final: expected seconds > 0, got {args.t_final:g}")
+    if args.current is not None and not all(math.isfinite(c) for c in args.current):
+        raise ConfigurationError(f"--current: expected finite speeds in m/s, got {args.current}")
+    if args.jobs is not None and args.jobs < 1:
+        raise ConfigurationError(f"--jobs: expected an integer >= 1, got {args.jobs}")
+    out = check_output_dir(args.out, "--out")
+    with OutputLock(out, "--out"):
+        comp = run_comparison(
+            t_final=args.t_final, current=args.current, jobs=args.jobs,
+            progress=not args.no_progress,
+        )  # fmt: skip
+        written = write_comparison(comp, out)
+    print(comp.table())
+    print(f"wall time {comp.wall_s:.1f} s with {comp.jobs} parallel tasks")
+    print(f"wrote {len(written)} files to {out}{os.sep}")
+    failed = [n for n, e in comp.entries.items() if "error" in e]
+    return 1 if failed else 0
+
+
+# ---------------------------------------------------------------------------------------------
 # auvlab montecarlo
 
 
@@ -389,6 +446,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_paper_parser(subparsers)
     _add_grade_parser(subparsers)
     _add_montecarlo_parser(subparsers)
+    _add_compare_parser(subparsers)
     return parser
 
 

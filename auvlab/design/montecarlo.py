@@ -446,7 +446,9 @@ def write_monte_carlo(result: MonteCarloResult, out_dir: str | Path) -> list[Pat
                             r["final_speed"], *(r["violations"][k] for k in LIMIT_NAMES),
                             r["current"][0], r["current"][1]])  # fmt: skip
         (tmp / "summary.json").write_text(
-            json.dumps({"kind": "auvlab montecarlo", "files": ["montecarlo.json",
-                        "montecarlo_runs.csv"]}, indent=2)  # fmt: skip
+            json.dumps(
+                {"kind": "auvlab montecarlo", "files": ["montecarlo.json", "montecarlo_runs.csv"]},
+                indent=2,
+            )
         )
     return [out / "montecarlo.json", out / "montecarlo_runs.csv", out / "summary.json"]

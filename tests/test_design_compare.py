@@ -1,0 +1,170 @@
+"""auvlab compare and auvlab montecarlo: the writer with stubbed references, the draws."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from auvlab.cli import main
+from auvlab.design import LQRController, PIController
+from auvlab.design.compare import run_comparison, write_comparison
+from auvlab.design.montecarlo import (
+    ADDED_MASS,
+    DRAG,
+    MonteCarloResult,
+    draw_mismatch,
+    mismatched_vehicle,
+    run_monte_carlo,
+    write_monte_carlo,
+)
+from auvlab.exceptions import ConfigurationError
+from auvlab.paper import PaperScenario
+from auvlab.vehicles.npsauv import NPSAUV
+
+SLOW = pytest.mark.skipif(
+    not os.environ.get("AUVLAB_SLOW"), reason="minutes of closed loops: AUVLAB_SLOW=1"
+)
+
+
+class _Hold:
+    """A stand-in for the nonlinear MPC: holds its input."""
+
+    def __init__(self, sc):
+        self.dt, self.vehicle = sc.dt, sc.vehicle()
+
+    def step(self, x, u_prev):
+        return u_prev, None
+
+
+def _broken(sc):
+    raise RuntimeError("no solver")
+
+
+def test_writer_with_stubbed_references(tmp_path):
+    comp = run_comparison(
+        t_final=5.0,
+        jobs=1,
+        controllers={"pi": PIController.from_scenario, "nmpc": _Hold,
+                     "lqr_clipped": LQRController.from_scenario, "broken": _broken},
+        references={"time_optimal": lambda sc: {"time_optimal_s": 42.5}},
+    )  # fmt: skip
+    out = tmp_path / "cmp"
+    written = write_comparison(comp, out)
+    assert all(p.exists() for p in written)
+    data = json.loads((out / "comparison.json").read_text())
+    assert data["time_optimal_s"] == 42.5
+    assert list(data["controllers"]) == ["pi", "nmpc", "lqr_clipped", "broken"]
+    e = data["controllers"]["pi"]
+    for key in ("settling_time_s", "overshoot_pct", "final_speed", "step_ms_median",
+                "step_ms_max"):  # fmt: skip
+        assert key in e
+    assert set(e["violations"]) == {"n_bounds", "n_rate", "delta_s_bounds", "delta_s_rate",
+                                    "pitch_bounds_rad", "depth_max_m"}  # fmt: skip
+    assert e["settling_time_s"] is None  # 5 s is not enough to settle
+    assert e["step_ms_median"] > 0
+    # the held input never moves: the stand-in's speed decays from 0.5 m/s only by the pitch
+    assert data["controllers"]["nmpc"]["violations"]["n_rate"] == 0.0
+    assert "RuntimeError: no solver" in data["controllers"]["broken"]["error"]
+    rows = list(csv.DictReader((out / "comparison.csv").open()))
+    assert [r["controller"] for r in rows] == ["pi", "nmpc", "lqr_clipped", "broken"]
+    assert float(rows[0]["time_optimal_s"]) == 42.5
+    for stem in ("speed", "pitch", "stern_plane", "propeller", "depth"):
+        assert (out / f"compare_{stem}.png").stat().st_size > 1000
+    assert "not available: RuntimeError" in comp.table()
+    # the folder is an auvlab result: a second run replaces it
+    write_comparison(comp, out)
+
+
+def test_compare_cli_refuses_bad_options(capsys):
+    assert main(["compare", "--out", "x", "--t-final", "-1"]) == 2
+    assert "--t-final" in capsys.readouterr().err
+    assert main(["montecarlo", "--out", "x", "--runs", "0"]) == 2
+    assert "--runs" in capsys.readouterr().err
+
+
+def test_draws_are_seeded_and_within_the_ranges():
+    a = draw_mismatch(np.random.default_rng([3, 7]))
+    b = draw_mismatch(np.random.default_rng([3, 7]))
+    assert a == b
+    assert a != draw_mismatch(np.random.default_rng([3, 8]))
+    assert set(a["added_mass"]) == set(ADDED_MASS) and set(a["drag"]) == set(DRAG)
+    assert 0.0 <= math.hypot(*a["current"][:2]) <= 0.2 and a["current"][2] == 0.0
+    veh = mismatched_vehicle(a)
+    base = NPSAUV("mss")
+    assert veh.variant == "mss"
+    for name, f in {**a["added_mass"], **a["drag"]}.items():
+        assert getattr(veh, name) == pytest.approx(f * getattr(base, name))
+    with pytest.raises(ConfigurationError, match="rng"):
+        draw_mismatch(0)
+
+
+def test_monte_carlo_is_reproducible_and_independent_of_the_jobs(tmp_path):
+    kw = {"runs": 2, "controllers": ("lqr_clipped",), "t_final": 5.0, "seed": 4}
+    one = run_monte_carlo(jobs=1, **kw)
+    two = run_monte_carlo(jobs=2, **kw)
+    strip = [{k: v for k, v in r.items() if k != "wall_s"} for r in one.records]
+    assert strip == [{k: v for k, v in r.items() if k != "wall_s"} for r in two.records]
+    s = one.summary()["lqr_clipped"]
+    assert s["runs"] == 2 and s["hard_violation_fraction"] == 0.0
+    written = write_monte_carlo(one, tmp_path / "mc")
+    data = json.loads(written[0].read_text())
+    assert data["runs"] == 2 and len(data["records"]) == 2
+    assert "lqr_clipped" in one.table()
+
+
+def test_summary_counts_violations_and_percentiles():
+    sc = PaperScenario()
+    ok = dict.fromkeys(("n_bounds", "n_rate", "delta_s_bounds", "delta_s_rate",
+                        "pitch_bounds_rad", "depth_max_m"), 0.0)  # fmt: skip
+    recs = []
+    for i, (settle, viol) in enumerate([(40.0, {}), (50.0, {"n_rate": 0.5}),
+                                        (None, {"depth_max_m": 0.2}), (60.0, {})]):  # fmt: skip
+        recs.append({"controller": "c", "run": i, "settling_time_s": settle,
+                     "overshoot_pct": float(i), "final_speed": 1.0,
+                     "violations": {**ok, **viol}, "stopped": "", "current": [0, 0]})  # fmt: skip
+    s = MonteCarloResult(sc, 0, 4, tuple(recs), controllers=("c",)).summary()["c"]
+    assert s["hard_violation_fraction"] == 0.25
+    assert s["any_violation_fraction"] == 0.5
+    assert s["settled_fraction"] == 0.75
+    assert s["settling_time_s"]["p50"] == 50.0
+    assert s["overshoot_pct"]["p50"] == 1.5
+
+
+def test_monte_carlo_rejects_unknown_controllers():
+    with pytest.raises(ConfigurationError, match="controllers"):
+        run_monte_carlo(runs=1, controllers=("nope",))
+
+
+@SLOW
+def test_monte_carlo_on_a_local_dask_cluster():
+    kw = {"runs": 2, "controllers": ("pi",), "t_final": 5.0, "seed": 1}
+    a = run_monte_carlo(jobs=2, dask="local", **kw)
+    b = run_monte_carlo(jobs=1, **kw)
+    assert a.backend.startswith("dask")
+    assert [r["final_speed"] for r in a.records] == [r["final_speed"] for r in b.records]
+
+
+@SLOW
+def test_compare_end_to_end(tmp_path):
+    out = tmp_path / "cmp"
+    assert main(["compare", "--out", str(out), "--no-progress"]) == 0
+    data = json.loads((out / "comparison.json").read_text())
+    names = {"paper_mpc_np40", "tuned_mpc", "ltv_mpc", "nmpc", "pi", "lqr_clipped",
+             "unconstrained_clipped"}  # fmt: skip
+    assert set(data["controllers"]) == names
+    for name, e in data["controllers"].items():
+        assert "error" not in e, (name, e)
+        assert e["final_speed"] is not None and math.isfinite(e["final_speed"])
+        assert all(v is not None and math.isfinite(v) for v in e["violations"].values())
+    assert set(data["controllers"]["nmpc"]["statuses"]) == {"solved"}
+    tuned = data["controllers"]["tuned_mpc"]
+    assert tuned["overshoot_pct"] <= 1.0
+    for name in ("pi", "lqr_clipped", "unconstrained_clipped"):
+        other = data["controllers"][name]["settling_time_s"]
+        assert other is None or tuned["settling_time_s"] < other
+    assert data["time_optimal_s"] is not None and data["time_optimal_s"] > 0
