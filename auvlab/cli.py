@@ -383,6 +383,9 @@ def _add_montecarlo_parser(subparsers: Any) -> None:
     )
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
     p.add_argument("--runs", metavar="N", type=int, default=200, help="plants drawn (200)")
+    p.add_argument(
+        "--first-run", metavar="K", type=int, default=0, help="index of the first run (0)"
+    )
     p.add_argument("--jobs", metavar="J", type=int, help="worker processes (one per core)")
     p.add_argument(
         "--dask",
@@ -419,10 +422,12 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
         raise ConfigurationError(f"--t-final: expected seconds > 0, got {args.t_final:g}")
     if args.seed < 0:
         raise ConfigurationError(f"--seed: expected an integer >= 0, got {args.seed}")
+    if args.first_run < 0:
+        raise ConfigurationError(f"--first-run: expected an integer >= 0, got {args.first_run}")
     out = check_output_dir(args.out, "--out")
     with OutputLock(out, "--out"):
         result = run_monte_carlo(
-            runs=args.runs, controllers=args.controllers, t_final=args.t_final, seed=args.seed,
+            runs=args.runs, first_run=args.first_run, controllers=args.controllers, t_final=args.t_final, seed=args.seed,
             jobs=args.jobs, dask=args.dask, progress=not args.no_progress,
         )  # fmt: skip
         written = write_monte_carlo(result, out)

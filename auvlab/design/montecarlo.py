@@ -227,6 +227,34 @@ class MonteCarloResult:
     controllers: tuple[str, ...] = field(default=())
     substeps: int = 1
 
+    @classmethod
+    def merge(cls, parts: Sequence[MonteCarloResult]) -> MonteCarloResult:
+        """One result from parts of a study (same scenario, seed and controllers).
+
+        Raises
+        ------
+        ConfigurationError
+            No parts, parts of different studies, or a run that appears twice.
+        """
+        if not parts:
+            raise ConfigurationError("parts: expected at least one MonteCarloResult, got none")
+        first = parts[0]
+        for p in parts[1:]:
+            if (p.scenario, p.seed, p.controllers, p.substeps) != (
+                first.scenario, first.seed, first.controllers, first.substeps,
+            ):  # fmt: skip
+                raise ConfigurationError("parts: expected parts of one study (scenario, seed, "
+                                         "controllers and substeps alike)")  # fmt: skip
+        records = sorted((r for p in parts for r in p.records),
+                         key=lambda r: (r["run"], first.controllers.index(r["controller"])))  # fmt: skip
+        keys = [(r["run"], r["controller"]) for r in records]
+        if len(set(keys)) != len(keys):
+            raise ConfigurationError("parts: a run appears in more than one part")
+        return dataclasses.replace(
+            first, runs=sum(p.runs for p in parts), records=tuple(records),
+            wall_s=sum(p.wall_s for p in parts),
+        )  # fmt: skip
+
     def summary(self) -> dict[str, dict[str, Any]]:
         """Per controller: violation fractions and percentiles of settling time and overshoot.
 
@@ -298,6 +326,7 @@ def run_monte_carlo(
     scenario: PaperScenario | None = None,
     *,
     runs: int = 200,
+    first_run: int = 0,
     controllers: Sequence[str] = DEFAULT_MONTE_CARLO,
     t_final: float = 120.0,
     seed: int = 0,
@@ -314,6 +343,10 @@ def run_monte_carlo(
         Default ``PaperScenario()`` (its ``current`` is replaced by each run's).
     runs : int, default 200
         Number of plants drawn.
+    first_run : int, default 0
+        Index of the first run: the runs are first_run … first_run + runs − 1, so a study can be
+        split into parts (on several machines or sessions) whose records are those of one
+        call (:meth:`MonteCarloResult.merge` joins them).
     controllers : sequence of str
         Names from :data:`CONTROLLERS` (default :data:`DEFAULT_MONTE_CARLO`).
     t_final : float, default 120 s
@@ -353,13 +386,14 @@ def run_monte_carlo(
 
     sc = PaperScenario() if scenario is None else scenario
     runs = check_int(runs, "runs", minimum=1)
+    first_run = check_int(first_run, "first_run", minimum=0)
     seed = check_int(seed, "seed", minimum=0)
     t_final = check_positive(t_final, "t_final", unit=" s")
     substeps = check_int(substeps, "substeps", minimum=1)
     names = _check_controllers(controllers)
     jobs = (os.cpu_count() or 1) if jobs is None else check_int(jobs, "jobs", minimum=1)
     sc = dataclasses.replace(sc, t_final=t_final, current=(0.0, 0.0, 0.0))
-    tasks = [(name, i) for i in range(runs) for name in names]
+    tasks = [(name, i) for i in range(first_run, first_run + runs) for name in names]
     t0 = time.perf_counter()
     records: list[dict[str, Any]] = []
     client = cluster = None
