@@ -427,8 +427,9 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     out = check_output_dir(args.out, "--out")
     with OutputLock(out, "--out"):
         result = run_monte_carlo(
-            runs=args.runs, first_run=args.first_run, controllers=args.controllers, t_final=args.t_final, seed=args.seed,
-            jobs=args.jobs, dask=args.dask, progress=not args.no_progress,
+            runs=args.runs, first_run=args.first_run, controllers=args.controllers,
+            t_final=args.t_final, seed=args.seed, jobs=args.jobs, dask=args.dask,
+            progress=not args.no_progress,
         )  # fmt: skip
         written = write_monte_carlo(result, out)
     print(result.table())

@@ -245,8 +245,9 @@ class MonteCarloResult:
             ):  # fmt: skip
                 raise ConfigurationError("parts: expected parts of one study (scenario, seed, "
                                          "controllers and substeps alike)")  # fmt: skip
+        order = first.controllers
         records = sorted((r for p in parts for r in p.records),
-                         key=lambda r: (r["run"], first.controllers.index(r["controller"])))  # fmt: skip
+                         key=lambda r: (r["run"], order.index(r["controller"])))  # fmt: skip
         keys = [(r["run"], r["controller"]) for r in records]
         if len(set(keys)) != len(keys):
             raise ConfigurationError("parts: a run appears in more than one part")
