@@ -168,3 +168,15 @@ def test_compare_end_to_end(tmp_path):
         other = data["controllers"][name]["settling_time_s"]
         assert other is None or tuned["settling_time_s"] < other
     assert data["time_optimal_s"] is not None and data["time_optimal_s"] > 0
+
+
+def test_parts_of_a_study_merge_into_the_whole():
+    kw = {"controllers": ("lqr_clipped",), "t_final": 5.0, "seed": 4, "jobs": 1}
+    whole = run_monte_carlo(runs=2, **kw)
+    parts = [run_monte_carlo(runs=1, first_run=k, **kw) for k in (1, 0)]
+    merged = MonteCarloResult.merge(parts)
+    assert merged.runs == 2
+    strip = [{k: v for k, v in r.items() if k != "wall_s"} for r in merged.records]
+    assert strip == [{k: v for k, v in r.items() if k != "wall_s"} for r in whole.records]
+    with pytest.raises(ConfigurationError, match="more than one part"):
+        MonteCarloResult.merge([parts[0], parts[0]])
