@@ -4,7 +4,9 @@ Modules: :mod:`~auvlab.design.metrics` (settling time, overshoot and Table 2 vio
 definition for every comparison), :mod:`~auvlab.design.baselines` (PI, LQR-clipped,
 unconstrained-MPC-clipped), :mod:`~auvlab.design.ltv` (the MPC linearized along its previous
 plan), :mod:`~auvlab.design.tuned` (a defended design: horizon rule, Bryson's weights, LQR
-terminal cost).
+terminal cost), :mod:`~auvlab.design.montecarlo` (robustness to a mismatched plant, on joblib or
+dask) and :mod:`~auvlab.design.compare` (``auvlab compare``). The measurements are in
+``docs/design/controller_design.md``.
 """
 
 from __future__ import annotations

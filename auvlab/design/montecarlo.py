@@ -216,6 +216,10 @@ class MonteCarloResult:
         Wall time of the study [s].
     backend : str
         "loky" or "dask" (with the address).
+    controllers : tuple of str
+        The controllers, in the order of the records.
+    substeps : int
+        RK4 steps per sample of the plant.
     """
 
     scenario: PaperScenario
