@@ -205,8 +205,8 @@ def test_compute_budget(student):
                     f"{head}: the QP is over the compute budget (half the paper's Np = Nc = 40 "
                     "design's move variables, a horizon of at most 40 s).",
                     *over,
-                    "  hint: the solve time grows with the number of move variables (about its "
-                    "cube) and the prediction with Np; a few moves (Nc) are enough when the "
+                    "  hint: the solve time grows with the number of move variables and "
+                    "the prediction with Np; a few moves (Nc) are enough when the "
                     "horizon is long",
                 ]
             )
