@@ -69,6 +69,7 @@ test-robust: $(STAMP)
 # the issue's 300 s offset-free runs (minutes): skipped by make test
 test-slow: $(STAMP)
 	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_cli_offset_free.py -q
+	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_design_tuned.py -q
 	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_ex11_key.py -q
 
 paper: $(BASE_STAMP)
@@ -80,6 +81,11 @@ grade: $(BASE_STAMP)
 
 notebooks: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python scripts/execute_notebooks.py $(NB)
+
+# code lines of auvlab/ per module (no docstrings, comments, blanks); make loc BASE=4781bc6 compares
+.PHONY: loc
+loc:
+	$(PY) scripts/count_loc.py auvlab $(if $(BASE),--base $(BASE))
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -e ".[dev,bench]" $(PIN)

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numbers
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
 import scipy.linalg
@@ -42,11 +42,17 @@ from ._validation import (
     check_finite_result,
     check_positive,
     is_control_instance,
+    plain_system,
 )
 from .exceptions import ConfigurationError, DimensionError
 
 if TYPE_CHECKING:
     import control as ct
+
+    from .linearization import AffineModel
+
+    Model: TypeAlias = ArrayLike | AffineModel | ct.StateSpace
+    """A continuous model: the matrix A (with B), an AffineModel or a control.StateSpace."""
 
 __all__ = ["DiscreteAffineModel", "discretize", "euler_discretize"]
 
@@ -120,9 +126,9 @@ class DiscreteAffineModel:
         return ct.ss(self.F, self.G, C, D, self.dt, **kw)
 
 
-def _unpack(A: Any, B: object, drift: object) -> dict[str, object]:
+def _unpack(A: Any, B: ArrayLike | None, drift: ArrayLike | None) -> dict[str, Any]:
     """Turn the accepted argument forms into matrices plus the metadata to carry over."""
-    meta: dict[str, object] = {}
+    meta: dict[str, Any] = {}
     if is_control_instance(A, "StateSpace"):
         if not A.isctime():
             raise ConfigurationError(
@@ -165,8 +171,8 @@ def _unpack(A: Any, B: object, drift: object) -> dict[str, object]:
 
 
 def _validated(
-    A: object, B: object, dt: object, drift: object
-) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, dict[str, object]]:
+    A: Model, B: ArrayLike | None, dt: float | None, drift: ArrayLike | None
+) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, dict[str, Any]]:
     is_model = is_control_instance(A, "StateSpace") or hasattr(A, "drift")
     if is_model and dt is None and isinstance(B, numbers.Real) and not isinstance(B, bool):
         B, dt = None, B  # discretize(model, 0.25): the sample time given positionally
@@ -185,7 +191,10 @@ def _validated(
 
 
 def discretize(
-    A: object, B: object = None, dt: float | None = None, drift: object = None
+    A: Model,
+    B: ArrayLike | None = None,
+    dt: float | None = None,
+    drift: ArrayLike | None = None,
 ) -> DiscreteAffineModel:
     """Exact zero-order-hold discretization of ``x̃̇ = A x̃ + B ũ + d``.
 
@@ -237,16 +246,16 @@ def discretize(
     >>> dm.G.shape, round(float(dm.h[0]), 6)   # x advances 0.25 m in one sample at 1 m/s
     ((12, 2), 0.25)
     """
-    fast = _zoh_arrays(A, B, dt, drift)
-    if fast is not None:
-        F, G, h, dtf = fast
-        _check_zoh(F, G, h, cast(np.ndarray, A), cast(np.ndarray, B), dtf)  # ndarrays here
-        return DiscreteAffineModel(F=F, G=G, h=h, dt=dtf)
-    Am, Bm, dtf, dv, meta = _validated(A, B, dt, drift)
+    plain = plain_system(A, B, drift) if isinstance(dt, float) and 0.0 < dt < np.inf else None
+    meta: dict[str, Any] = {}
+    if plain is not None and dt is not None:  # the common call: nothing to convert
+        (Am, Bm, dv), dtf = plain, dt
+    else:
+        Am, Bm, dtf, dv, meta = _validated(A, B, dt, drift)
     with np.errstate(all="ignore"):
         F, G, h = _zoh(Am, Bm, dtf, dv)
     _check_zoh(F, G, h, Am, Bm, dtf)
-    return DiscreteAffineModel(F=F, G=G, h=h, dt=dtf, **meta)  # type: ignore[arg-type]
+    return DiscreteAffineModel(F=F, G=G, h=h, dt=dtf, **meta)
 
 
 def _check_zoh(
@@ -278,40 +287,11 @@ def _zoh(
     return E[:nx, :nx].copy(), E[:nx, nx : nx + nu].copy(), E[:nx, -1].copy()
 
 
-def _zoh_arrays(
-    A: object, B: object, dt: object, drift: object
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, float] | None:
-    """The common call with float arrays of matching shapes, checked in a few operations.
-
-    Returns ``None`` for anything else (models, lists, wrong shapes, non-finite entries,
-    dt <= 0), which then goes through the full validation and its error messages.
-    """
-    if not (type(A) is np.ndarray and type(B) is np.ndarray and type(drift) is np.ndarray):
-        return None
-    if not isinstance(dt, float) or not 0.0 < dt < np.inf:
-        return None
-    dt = float(dt)
-    if A.ndim != 2 or B.ndim != 2 or drift.ndim != 1:
-        return None
-    nx, nu = B.shape
-    if A.shape != (nx, nx) or drift.shape != (nx,) or nu == 0 or nx == 0:
-        return None
-    if A.dtype != np.float64 or B.dtype != np.float64 or drift.dtype != np.float64:
-        return None
-    M = np.zeros((nx + nu + 1, nx + nu + 1))
-    M[:nx, :nx] = A
-    M[:nx, nx : nx + nu] = B
-    M[:nx, -1] = drift
-    if not np.isfinite(M).all():
-        return None
-    M *= dt
-    with np.errstate(all="ignore"):
-        E = scipy.linalg.expm(M)
-    return E[:nx, :nx].copy(), E[:nx, nx : nx + nu].copy(), E[:nx, -1].copy(), dt
-
-
 def euler_discretize(
-    A: object, B: object = None, dt: float | None = None, drift: object = None
+    A: Model,
+    B: ArrayLike | None = None,
+    dt: float | None = None,
+    drift: ArrayLike | None = None,
 ) -> DiscreteAffineModel:
     """Forward-Euler discretization ``F = I + AΔt, G = BΔt, h = dΔt`` (for comparison only).
 
@@ -332,5 +312,5 @@ def euler_discretize(
         G=Bm * dtf,
         h=dv * dtf,
         dt=dtf,
-        **meta,  # type: ignore[arg-type]
+        **meta,
     )

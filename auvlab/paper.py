@@ -51,7 +51,7 @@ import math
 import os
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -68,6 +68,10 @@ from .model import TRIM_MAX_SPEED, trim
 from .mpc import MPCController
 from .simulate import ClosedLoopResult, simulate_closed_loop, step_record_bytes
 from .vehicles.npsauv import NPSAUV
+
+if TYPE_CHECKING:
+    from multiprocessing.connection import Connection
+    from multiprocessing.context import ForkServerContext, SpawnContext
 
 __all__ = [
     "PAPER_Q",
@@ -137,6 +141,7 @@ class PaperScenario:
     sensors: str = "ideal"
     seed: int = 0
     offset_free: bool = False
+    control_horizon: int | None = None
 
     def __post_init__(self) -> None:
         _check_scenario(self)
@@ -215,6 +220,8 @@ class PaperScenario:
                     f"arguments named after PaperScenario fields: {sorted(names)}"
                 )
             return replace(self, **overrides).controller(Np, Nc)
+        if Nc is None and self.control_horizon is not None:
+            Nc = min(self.control_horizon, Np)  # ``control_horizon`` (CLI --nc), at most Np
         plane = math.radians(self.plane_limit_deg)
         plane_rate = math.radians(self.plane_rate_deg_per_s)
         bounds = {
@@ -270,6 +277,8 @@ def _check_offset_free_fields(sc: PaperScenario) -> None:
     """The fields of the loop from measurements (current, sensors, seed, offset_free)."""
     check_choice(sc.sensors, "sensors", ("ideal", "noisy"))
     check_int(sc.seed, "seed", minimum=0)
+    if sc.control_horizon is not None:
+        check_int(sc.control_horizon, "control_horizon", minimum=1)
     if not isinstance(sc.offset_free, bool):
         raise ConfigurationError(f"offset_free: expected True or False, got {sc.offset_free!r}")
     cur = sc.current
@@ -381,20 +390,13 @@ def _check_scenario(sc: PaperScenario) -> None:
     check_work_size(
         "horizons", worst, _qp_bytes(worst, nu), seconds=n_steps * _step_seconds(worst, nu)
     )
-    per_step = sum(step_record_bytes(_Horizon(Np)) for Np in sc.horizons)
+    per_step = sum(step_record_bytes(Np) for Np in sc.horizons)
     check_work_size(
         "t_final",
         sc.t_final,
         n_steps * per_step,
         seconds=n_steps * sum(_step_seconds(Np, nu) for Np in sc.horizons),
     )
-
-
-class _Horizon:
-    """A stand-in with ``Np`` for :func:`auvlab.simulate.step_record_bytes`."""
-
-    def __init__(self, Np: int) -> None:
-        self.Np = Np
 
 
 def _qp_bytes(Np: int, nu: int) -> float:
@@ -528,6 +530,10 @@ def summarize(result: ClosedLoopResult, scenario: PaperScenario) -> dict[str, An
         "steps_with_slack": int(sum(i.slack > SLACK_USED for i in infos)),
         "qp_failures": result.qp_failures,
         "fallbacks": result.fallback_counts,
+        "qp_routes": {
+            route: sum(getattr(i, "qp_route", "proxsuite") == route for i in infos)
+            for route in ("proxsuite", "cold_start", "fallback", "qpsolvers")
+        },
         "step_time_median_ms": float(1e3 * np.median(totals)),
         "step_time_max_ms": float(1e3 * np.max(totals)),
         **_tracking_summary(result, scenario),
@@ -655,7 +661,7 @@ def _run_parallel(
     # the whole CLI run 7.2 s with fork, 7.4 s with forkserver, 8.7 s with spawn.
     starts = multiprocessing.get_all_start_methods()
     method = "forkserver" if "forkserver" in starts else "spawn"
-    ctx = multiprocessing.get_context(method)
+    ctx = cast("ForkServerContext | SpawnContext", multiprocessing.get_context(method))
     pending = sorted(scenario.horizons, reverse=True)
     running: dict[Any, tuple[int, Any, Any]] = {}  # result connection -> (Np, process, alive)
     out: dict[int, tuple[ClosedLoopResult, dict[str, Any]]] = {}
@@ -673,7 +679,7 @@ def _run_parallel(
                 send.close()
                 alive_r.close()
                 running[recv] = (Np, proc, alive_w)
-            for conn in wait(list(running)):
+            for conn in cast("list[Connection]", wait(list(running))):
                 Np, proc, alive_w = running.pop(conn)
                 try:
                     status, value = conn.recv()
@@ -716,9 +722,9 @@ def _stop_workers(running: dict[Any, tuple[int, Any, Any]], method: str) -> None
     if method == "forkserver":
         from multiprocessing import forkserver
 
-        server = forkserver._forkserver
-        if server._forkserver_pid is not None:
-            server._stop()
+        server = forkserver._forkserver  # CPython internals, not in the stubs:
+        if server._forkserver_pid is not None:  # type: ignore[attr-defined]
+            server._stop()  # type: ignore[attr-defined]
 
 
 def _die_with_parent() -> None:
@@ -728,11 +734,11 @@ def _die_with_parent() -> None:
     try:
         from multiprocessing import forkserver
 
-        server = forkserver._forkserver
-        fd = server._forkserver_alive_fd
+        server = forkserver._forkserver  # CPython internals, not in the stubs:
+        fd = server._forkserver_alive_fd  # type: ignore[attr-defined]
         if fd is not None:
             os.close(fd)
-            server._forkserver_alive_fd = None
+            server._forkserver_alive_fd = None  # type: ignore[attr-defined]
     except (ImportError, AttributeError, OSError):  # pragma: no cover - other platforms
         pass
     try:
@@ -797,7 +803,9 @@ def _run_one(
         label=f"Np = {Np}",
         current=list(scenario.current) if any(scenario.current) else None,
     )
-    return res, summarize(res, scenario)
+    summary = summarize(res, scenario)
+    summary["Nc"] = min(scenario.control_horizon or Np, Np)
+    return res, summary
 
 
 def write_outputs(paper_run: PaperRun, out_dir: str | Path) -> list[Path]:

@@ -38,16 +38,16 @@ LAYERS: list[list[str]] = [
     ["discretization"],
     ["prediction", "estimation"],
     ["mpc"],
-    ["qp", "qp_builder", "qp_solver", "qp_polish", "receding_horizon", "mpc_arguments"],
     ["simulate"],
     ["nonlinear"],
     ["plotting"],
     ["paper"],
+    ["design"],
     ["grading"],
     ["cli"],
 ]
-"""The layers of ``auvlab``, lowest first. The compatibility shims (``qp``, ``receding_horizon``,
-...) sit above the package they re-export; ``grading`` stands apart (:data:`APART`)."""
+"""The layers of ``auvlab``, lowest first (the old module paths ``auvlab.qp``, ... are aliases the
+package root installs, not modules); ``grading`` stands apart (:data:`APART`)."""
 
 APART = {"grading"}
 """Modules that may import only the foundation (the grader does not depend on the course)..."""
@@ -66,7 +66,7 @@ FOUNDATION = {"exceptions", "_validation", "_version", "_output"}
 
 SUBLAYERS: dict[str, list[list[str]]] = {
     "mpc": [
-        ["problem", "target", "terminal"],
+        ["problem", "target", "terminal", "threads"],
         ["qp"],
         ["solvers", "penalty"],
         ["info"],
@@ -76,6 +76,7 @@ SUBLAYERS: dict[str, list[list[str]]] = {
     ],
     "mpc.solvers": [["polish"], ["proxqp", "exact", "crosscheck"], ["solver"]],
     "nonlinear": [["backend"], ["model"], ["controller"], ["time_optimal"]],
+    "design": [["metrics"], ["baselines", "ltv", "tuned"], ["montecarlo"], ["compare"]],
 }
 """Layers inside subpackages (names relative to the subpackage)."""
 

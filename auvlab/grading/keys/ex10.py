@@ -20,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...conventions import N_STATES, StateIdx
 from ...dynamics import state_derivative
@@ -33,15 +34,15 @@ __all__ = ["ekf_step", "settled_disturbance", "target_calculation"]
 
 
 def target_calculation(
-    A: object,
-    B: object,
-    Bd: object,
-    d_hat: object,
+    A: ArrayLike,
+    B: ArrayLike,
+    Bd: ArrayLike,
+    d_hat: ArrayLike,
     tracked: Sequence[int],
-    reference: object,
-    u_min: object,
-    u_max: object,
-    u_ref: object | None = None,
+    reference: ArrayLike,
+    u_min: ArrayLike,
+    u_max: ArrayLike,
+    u_ref: ArrayLike | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The steady-state target of offset-free MPC (Muske & Rawlings 1993).
 
@@ -100,13 +101,13 @@ def target_calculation(
 
 
 def ekf_step(
-    xi: object,
-    P: object,
-    u: object,
-    y: object,
-    C: object,
-    Q: object,
-    R: object,
+    xi: ArrayLike,
+    P: ArrayLike,
+    u: ArrayLike,
+    y: ArrayLike,
+    C: ArrayLike,
+    Q: ArrayLike,
+    R: ArrayLike,
     dt: float,
     vehicle: NPSAUV | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
