@@ -44,14 +44,24 @@ def test_builder_gives_the_same_qp_with_and_without_the_toeplitz_path(rng):
     )  # fmt: skip
     Q, R = [1.0, 0.0, 2.0, 0.5, 0.0], [0.1, 0.3]
     plain = CondensedQPBuilder(Np, Nc, Q, R, P=[3.0, 0.0, 1.0, 0.5, 0.0], **opts)
-    fast = CondensedQPBuilder(Np, Nc, Q, R, P=[3.0, 0.0, 1.0, 0.5, 0.0], **opts)
-    fast.toeplitz = True
     ref = np.zeros(Np * nx)
     up = np.array([0.5, -0.2])
     a = plain.assemble(X_free, pred.Sdu, ref, up)
-    b = fast.assemble(X_free, pred.Sdu, ref, up)
+    b = plain.assemble(X_free, pred.Sdu, ref, up, toeplitz=True)
     np.testing.assert_allclose(b.P, a.P, rtol=0, atol=1e-11 * np.abs(a.P).max())
     np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-11 * np.abs(a.q).max())
     assert b.constant == pytest.approx(a.constant, rel=1e-12)
     np.testing.assert_array_equal(b.G, a.G)
     np.testing.assert_array_equal(b.h, a.h)
+
+
+def test_a_time_varying_s_keeps_the_explicit_product(rng):
+    """Without toeplitz=True (e.g. the LTV MPC's time-varying S) the builder uses the product."""
+    Np, Nc, nx, nu = 70, 65, 5, 2
+    S = rng.standard_normal((Np * nx, Nc * nu))  # not block-Toeplitz
+    b = CondensedQPBuilder(Np, Nc, [1.0, 0.0, 2.0, 0.5, 0.0], [0.1, 0.3])
+    qp = b.assemble(np.zeros(Np * nx), S, np.zeros(Np * nx), np.zeros(nu))
+    rows = (np.arange(Np)[:, None] * nx + np.array([0, 2, 3])).reshape(-1)
+    W = np.tile([1.0, 2.0, 0.5], Np)
+    ref = 2.0 * (S[rows].T @ (W[:, None] * S[rows]) + np.diag(np.tile([0.1, 0.3], Nc)))
+    np.testing.assert_allclose(qp.P, ref, rtol=0, atol=1e-10 * np.abs(ref).max())

@@ -95,9 +95,6 @@ class _Controller:
     def __init__(self, horizon: RecedingHorizon) -> None:
         self.horizon = horizon
         self._threads: BlasThreads | None = None
-        # both controllers predict with a time-invariant (F, G) over the horizon: S is
-        # block-Toeplitz, so the builder may build the Hessian from S's first column block
-        horizon.builder.toeplitz = True
         p = horizon.problem
         self.Np, self.Nc, self.nx, self.nu = p.Np, p.Nc, p.nx, p.nu
 
@@ -280,11 +277,13 @@ class LinearMPC(_Controller):
         X_free = p.Sx @ xv + p.Su @ up + p.c
         timings = {"linearize": 0.0, "discretize": 0.0, "predict": time.perf_counter() - t0}
         if self.horizon.problem.terminal != "lqr":
-            u_new, info = self.horizon.solve(X_free, p.Sdu, up, self.F, self.G, timings)
+            u_new, info = self.horizon.solve(
+                X_free, p.Sdu, up, self.F, self.G, timings, toeplitz=True
+            )
         else:
             t = self._target()
             u_new, info = self.horizon.solve(
-                X_free, p.Sdu, up, self.F, self.G, timings, target=(t.x_s, t.u_s)
+                X_free, p.Sdu, up, self.F, self.G, timings, target=(t.x_s, t.u_s), toeplitz=True
             )
             info = dataclasses.replace(info, target=t.status)
         timings["total"] = time.perf_counter() - t0
@@ -598,8 +597,16 @@ class MPCController(_Controller):
             target = (self.target.x_s, self.target.u_s)
         t3 = time.perf_counter()
         timings = {"linearize": t1 - t0, "discretize": t2 - t1, "predict": t3 - t2}
+        # a time-invariant (F, G) over the horizon: S is block-Toeplitz
         u_sel, info = self.horizon.solve(
-            X_free, pred.Sdu, up[self.input_indices], disc.F, disc.G, timings, target=target
+            X_free,
+            pred.Sdu,
+            up[self.input_indices],
+            disc.F,
+            disc.G,
+            timings,
+            target=target,
+            toeplitz=True,
         )
         if self.target is not None:
             info = dataclasses.replace(info, target=self.target.status)

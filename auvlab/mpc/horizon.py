@@ -196,6 +196,8 @@ class RecedingHorizon:
         G: np.ndarray,
         timings: dict[str, float],
         target: tuple[np.ndarray, np.ndarray] | None = None,
+        *,
+        toeplitz: bool = False,
     ) -> tuple[np.ndarray, StepInfo]:
         """Build and solve this sample's QP, check and apply its first move, or fall back.
 
@@ -209,15 +211,20 @@ class RecedingHorizon:
         z_Npᵀ P_z z_Np, z = [x_Np − x_s; u_{Np−1} − u_s], with P_z the DARE of the Δu-augmented
         (F, G) (:func:`~auvlab.mpc.terminal.delta_u_terminal_cost`; "Q (lqr failed)" when it has
         no stabilizing solution).
+
+        ``toeplitz=True`` says that ``S`` is block-Toeplitz (block (i, j) depends on i − j only:
+        a time-invariant model over the horizon, as :func:`auvlab.state_prediction` gives), so
+        the builder may build the Hessian from its first column block
+        (:func:`~auvlab.mpc.qp.toeplitz_hessian`); a time-varying S must leave it False.
         """
         nu, Nc, Np = self.problem.nu, self.problem.Nc, self.problem.Np
         t0 = time.perf_counter()
         ref = self._ref_stacked if target is None else np.tile(target[0], Np)
         if self.problem.terminal == "lqr" and target is not None:
-            qp, terminal = self._assemble_lqr(X_free, S, ref, u_prev, F, G, target)
+            qp, terminal = self._assemble_lqr(X_free, S, ref, u_prev, F, G, target, toeplitz)
         else:
             Pk, terminal = self.terminal(F, G)
-            qp = self.builder.assemble(X_free, S, ref, u_prev, Pk)
+            qp = self.builder.assemble(X_free, S, ref, u_prev, Pk, toeplitz=toeplitz)
         lo, hi = self.builder.move_bounds(u_prev)
         tol = MOVE_TOL * self.builder.scale_u
         t1 = time.perf_counter()
@@ -296,16 +303,18 @@ class RecedingHorizon:
         F: np.ndarray,
         G: np.ndarray,
         target: tuple[np.ndarray, np.ndarray],
+        toeplitz: bool = False,
     ) -> tuple[CondensedQP, str]:
         """The QP with the terminal cost of the Δu-augmented model around ``target``."""
         p = self.problem
         try:
             tc = delta_u_terminal_cost(F, G, p.Q, p.R)
         except SolverError:
-            return self.builder.assemble(X_free, S, ref, u_prev, None), "Q (lqr failed)"
+            qp = self.builder.assemble(X_free, S, ref, u_prev, None, toeplitz=toeplitz)
+            return qp, "Q (lqr failed)"
         nx = p.nx
         x_s, u_s = target
-        qp = self.builder.assemble(X_free, S, ref, u_prev, np.zeros((nx, nx)))
+        qp = self.builder.assemble(X_free, S, ref, u_prev, np.zeros((nx, nx)), toeplitz=toeplitz)
         Ht, gt, c = terminal_cost_terms(S[-nx:], X_free[-nx:] - x_s, u_prev - u_s, tc.P, p.Nc)
         D, nd = qp.scale, qp.n_du
         P, q = qp.P.copy(), qp.q.copy()

@@ -370,10 +370,6 @@ class CondensedQPBuilder:
         self._ub = np.concatenate([du_hi / self.scale, np.full(self.n_slack, np.inf)])
         self._j1 = np.repeat(np.arange(1, Nc + 1), nu).astype(float)
         self._u_max_st, self._u_min_st = np.tile(self.u_max, Nc), np.tile(self.u_min, Nc)
-        self.toeplitz = False
-        """True when every S given to :meth:`assemble` is block-Toeplitz (block (i, j) depends on
-        i − j only: a time-invariant prediction, :func:`auvlab.state_prediction`); the
-        controllers set it. The Hessian is then built by :func:`toeplitz_hessian`."""
 
     def first_move_bounds(self, u_prev: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Bounds (lo, hi) (nu,) on the first move Δu_0 from ``u_prev``: rate and input limits.
@@ -474,11 +470,16 @@ class CondensedQPBuilder:
         ref: np.ndarray,
         up: np.ndarray,
         Pm: np.ndarray | None = None,
+        *,
+        toeplitz: bool = False,
     ) -> CondensedQP:
         """Assemble the QP from validated arrays (the controllers' per-sample path, no checks).
 
         ``ref`` is the stacked (Np·nx,) reference (:meth:`stacked_reference`), ``Pm`` the
         (nx, nx) terminal weight of this sample or None; otherwise as :meth:`build`.
+        ``toeplitz=True`` promises that ``S`` is block-Toeplitz (block (i, j) depends on i − j
+        only: a time-invariant prediction, :func:`auvlab.state_prediction`); from
+        :data:`TOEPLITZ_MIN_MOVES` moves the Hessian is then built by :func:`toeplitz_hessian`.
         """
         Np, nx = self.Np, self.nx
         ndu, scale = self.n_du, self.scale
@@ -498,7 +499,7 @@ class CondensedQPBuilder:
             W = _stage_weights(Qw, Pw, Np).reshape(-1) if diag else None
 
         E = (Xf - ref)[w_rows]  # (Np·k,)
-        if W is not None and self.toeplitz and ndu >= TOEPLITZ_MIN_MOVES:
+        if W is not None and toeplitz and ndu >= TOEPLITZ_MIN_MOVES:
             # S is block-Toeplitz (a time-invariant prediction): the Hessian from its first
             # column block, without forming the weighted rows of S (see toeplitz_hessian).
             k = w_rows.size // Np
