@@ -40,9 +40,9 @@ LAYERS: list[list[str]] = [
     ["mpc"],
     ["qp", "qp_builder", "qp_solver", "qp_polish", "receding_horizon", "mpc_arguments"],
     ["simulate"],
-    ["nonlinear"],
     ["plotting"],
     ["paper"],
+    ["nonlinear"],
     ["grading"],
     ["cli"],
 ]

@@ -16,15 +16,19 @@ The formulations and measurements are in ``docs/design/nonlinear.md``.
 
 from __future__ import annotations
 
-from .controller import IPOPT_OPTIONS, NMPCStepInfo, NonlinearMPC
+from .controller import IPOPT_OPTIONS, NMPCStepInfo, NonlinearMPC, closed_loop_cost
 from .model import casadi_dynamics, casadi_rk4, casadi_rk4_lifted, symbolic_state_derivative
+from .time_optimal import TimeOptimalResult, time_optimal
 
 __all__ = [
     "IPOPT_OPTIONS",
     "NMPCStepInfo",
     "NonlinearMPC",
+    "TimeOptimalResult",
     "casadi_dynamics",
     "casadi_rk4",
     "casadi_rk4_lifted",
+    "closed_loop_cost",
     "symbolic_state_derivative",
+    "time_optimal",
 ]

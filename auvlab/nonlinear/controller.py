@@ -63,7 +63,7 @@ from .model import casadi_dynamics, casadi_rk4, casadi_rk4_lifted
 if TYPE_CHECKING:
     from ..paper import PaperScenario
 
-__all__ = ["IPOPT_OPTIONS", "NMPCStepInfo", "NonlinearMPC"]
+__all__ = ["IPOPT_OPTIONS", "NMPCStepInfo", "NonlinearMPC", "closed_loop_cost"]
 
 IPOPT_OPTIONS: dict[str, Any] = {
     "print_level": 0,
@@ -653,3 +653,64 @@ penalty, slack_scale
             f"NonlinearMPC(Np={self.Np}, Nc={self.Nc}, dt={self.dt}, inputs={self.inputs}, "
             f"substeps={self.substeps}, variant={self.vehicle.variant!r})"
         )
+
+
+def closed_loop_cost(result: Any, controller: Any, u0: ArrayLike) -> float:
+    """The MPC stage cost summed over a closed loop: Σ ‖x_k − X_M‖²_Q + Σ ‖Δu_k‖²_R.
+
+    Parameters
+    ----------
+    result : ClosedLoopResult
+        A run of :func:`auvlab.simulate_closed_loop` (N inputs, N + 1 states).
+    controller : MPCController or NonlinearMPC
+        Whose weights Q, R, reference X_M and controlled inputs define the cost.
+    u0 : (5,) array_like
+        The input before the run (u_{−1}), for the first move.
+
+    Returns
+    -------
+    float
+        Σ_{k=1}^{N} (x_k − X_M)ᵀ Q (x_k − X_M) + Σ_{k=0}^{N−1} Δu_kᵀ R Δu_k with
+        Δu_k = u_k − u_{k−1} on the controlled inputs: the cost (15) of the loop as it ran
+        (no terminal weight, no slack penalty), so that two controllers of the same weights
+        are compared on what they did.
+
+    Raises
+    ------
+    ConfigurationError
+        ``controller`` has no MPC problem.
+    NonFiniteError
+        The run holds non-finite values (a stopped run).
+
+    Examples
+    --------
+    >>> import auvlab as auv
+    >>> from auvlab.paper import PaperScenario
+    >>> sc = PaperScenario()
+    >>> mpc = sc.controller(5)
+    >>> x0, u0 = sc.initial_condition()
+    >>> res = auv.simulate_closed_loop(mpc, x0, u0, 1.0)
+    >>> bool(closed_loop_cost(res, mpc, u0) > 0)
+    True
+    """
+    from ..exceptions import NonFiniteError
+
+    problem = getattr(controller, "problem", None)
+    if problem is None:
+        horizon = getattr(controller, "horizon", None)
+        problem = getattr(horizon, "problem", None)
+    if not isinstance(problem, MPCProblem):
+        raise ConfigurationError(
+            "controller: expected an MPCController or NonlinearMPC, got "
+            f"{type(controller).__name__}"
+        )
+    idx = np.asarray(controller.input_indices)
+    up = as_vector(u0, "u0", N_INPUTS, labels=INPUTS)
+    ref = np.asarray(controller.x_ref, dtype=float)
+    E = np.asarray(result.x, dtype=float)[:, 1:] - ref[:, None]
+    dU = np.diff(np.hstack([up[idx, None], np.asarray(result.u, dtype=float)[idx]]), axis=1)
+    if not (np.all(np.isfinite(E)) and np.all(np.isfinite(dU))):
+        raise NonFiniteError("result: expected a complete run with finite states and inputs")
+    return float(
+        np.einsum("it,ij,jt->", E, problem.Q, E) + np.einsum("it,ij,jt->", dU, problem.R, dU)
+    )

@@ -56,7 +56,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_choice, check_int, check_positive, check_real
 from ..conventions import INPUTS, N_INPUTS, N_STATES, StateIdx
 from ..exceptions import ConfigurationError, SolverError
 from ..simulate import ClosedLoopResult, rk4_step, simulate_closed_loop
@@ -69,9 +69,17 @@ if TYPE_CHECKING:
 
 __all__ = ["TimeOptimalResult", "time_optimal"]
 
+_SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
 FEASIBLE_SLACK = 1e-7
 """A P(k) whose largest band slack is at most this [m/s] counts as feasible (the replay then
 checks the band with the margin, 1e-4 m/s, to spare)."""
+
+_VERTICAL = (StateIdx.Z, StateIdx.THETA, StateIdx.U, StateIdx.W, StateIdx.Q)
+"""The states of the vertical-plane model (``model="vertical"``): the others are held at zero."""
+
+_FULL = tuple(i for i in range(N_STATES) if i not in (StateIdx.X, StateIdx.Y, StateIdx.PSI))
+"""The states of the full model (``model="full"``): all but the position x, y and the heading."""
 
 _STEADY_ROWS = (StateIdx.Z, StateIdx.THETA, StateIdx.U, StateIdx.W, StateIdx.Q)
 """The rows of ẋ that must vanish at the end of the grid: depth, pitch, surge, heave, pitch rate."""
@@ -142,6 +150,7 @@ class _OCP:
         margin: float,
         ipopt: dict,
         expand: bool = True,
+        model: str = "vertical",
     ) -> None:
         ca = casadi_module("time_optimal")
         sc = scenario
@@ -162,7 +171,7 @@ class _OCP:
         self.margin = margin
         pitch = self.pitch = math.radians(sc.pitch_limit_deg)
         self.depth_max = sc.depth_max
-        keep = [i for i in range(N_STATES) if i not in (StateIdx.X, StateIdx.Y, StateIdx.PSI)]
+        keep = [int(i) for i in (_VERTICAL if model == "vertical" else _FULL)]
         self.keep = np.array(keep)
         nz = len(keep)
         f_full = casadi_dynamics(self.vehicle)
@@ -286,12 +295,24 @@ class _OCP:
         w = np.asarray(sol["x"]).ravel()
         e = w[-self.N :]
         slack = float(np.max(e)) if k is not None else 0.0
-        mult = {"lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()}
+        mult = {
+            "lam_x": np.asarray(sol["lam_x"]).ravel(),
+            "lam_g": np.asarray(sol["lam_g"]).ravel(),
+        }
         return w, slack, status, mult
 
     def inputs_of(self, w: np.ndarray) -> np.ndarray:
-        """The full (5, N) input sequence of a solution."""
+        """The full (5, N) input sequence of a solution, exactly inside Table 2.
+
+        IPOPT meets the move rows to its constraint tolerance (1e-8); the moves are clipped to
+        the rate limits sample by sample (a change of that order), then to the bounds.
+        """
         U = w[self.n_X + self.n_K : self.n_X + self.n_K + self.n_U].reshape(self.N, self.nu).T
+        prev = self.u0[self.idx].copy()
+        for j in range(self.N):
+            U[:, j] = np.clip(np.clip(U[:, j], prev - self.du, prev + self.du), self.u_min,
+                              self.u_max)  # fmt: skip
+            prev = U[:, j]
         u = np.tile(self.u0[:, None], (1, self.N))
         u[self.idx] = U
         return u
@@ -304,6 +325,15 @@ class _OCP:
         x[:, 1:] = np.asarray(self.F_full.mapaccum(self.N)(self.x0, u))
         x[self.keep, 1:] = w[: self.n_X].reshape(self.N, self.nz).T
         return x
+
+    def entry_of_slack(self, w: np.ndarray) -> int | None:
+        """The first sample k from which every band slack of solution ``w`` vanishes."""
+        e = w[-self.N :]
+        hit = np.flatnonzero(e > FEASIBLE_SLACK)
+        if hit.size == 0:
+            return 1
+        last = int(hit[-1])  # variable j is sample j + 1
+        return None if last >= self.N - 1 else last + 2
 
     def entry_of(self, speed: np.ndarray) -> int | None:
         """The first sample from which the speed (N+1,) stays in the band (with the margin)."""
@@ -377,6 +407,7 @@ def time_optimal(
     margin: float = 1e-4,
     substeps: int = 1,
     check_pieces: int = 20,
+    model: str = "vertical",
     ipopt_options: dict[str, Any] | None = None,
 ) -> TimeOptimalResult:
     """The minimum time to reach the speed band and stay in it, under Table 2's limits.
@@ -397,6 +428,10 @@ def time_optimal(
         RK4 steps per interval in the NLP (the replay uses ``scenario.substeps``).
     check_pieces : int, default 20
         The replay checks the band, pitch and depth between samples at Δt/check_pieces.
+    model : {"vertical", "full"}, default "vertical"
+        The NLP's model: ``"vertical"`` carries z, θ, u, w, q with φ = v = p = r = 0 (the
+        vertical plane, module docstring); ``"full"`` every state but x, y, ψ (about three times
+        slower). The replay is always the full 12-state plant.
     ipopt_options : dict, optional
         Entries replacing the IPOPT settings (:data:`~auvlab.nonlinear.IPOPT_OPTIONS`, without
         the warm start ones for the first solve).
@@ -440,45 +475,42 @@ def time_optimal(
     opts = dict(IPOPT_OPTIONS, **dict(ipopt_options or {}))
     opts.update(max_iter=int(opts.get("max_iter", 200)) * 3)
     cold = {k: v for k, v in opts.items() if not k.startswith("warm_start") and k != "mu_init"}
-    ocp = _OCP(sc, N, substeps, margin, cold)
+    check_choice(model, "model", ("vertical", "full"))
+    ocp = _OCP(sc, N, substeps, margin, cold, model=model)
     solves: list[tuple[int, bool, float, str]] = []
-    # 1. the tracking solution: a starting point, and an entry index that is feasible
-    w_track, _, status, lam = ocp.solve(None, ocp.rollout_guess(), None)
-    if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
-        raise SolverError(f"time_optimal: the tracking problem failed ({status})")
-    k_hi = ocp.entry_of(ocp.states_of(w_track)[StateIdx.U])
-    best_w: np.ndarray | None = None
-    best_lam = lam
-    w_start = w_track
+    # 1. P(1), the band from the first sample, elastic: its slack vanishes from some sample on,
+    #    and that sample is a feasible entry index (its solution solves that P(k))
+    w, slack, status, _ = ocp.solve(1, ocp.rollout_guess(), None)
+    solves.append((1, slack <= FEASIBLE_SLACK, slack, status))
+    if status not in _SOLVED:
+        raise SolverError(f"time_optimal: the band problem from the first sample failed ({status})")
+    k_hi = ocp.entry_of_slack(w)
     if k_hi is None:
-        k_hi = N
-    # make sure k_hi is feasible (the tracking solution may brush the band's edge)
-    while True:
-        w, slack, status, lam_k = ocp.solve(k_hi, w_start, None)
-        ok = slack <= FEASIBLE_SLACK and status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-        solves.append((k_hi, ok, slack, status))
-        if ok:
-            best_w, best_lam = w, lam_k
-            break
-        if k_hi >= N:
-            raise SolverError(
-                f"time_optimal: no entry into the band within horizon_s = {horizon_s:g} s "
-                f"(largest band slack {slack:.3g} m/s); expected a longer horizon"
-            )
-        k_hi = min(N, k_hi + max(4, (N - k_hi) // 4))
-    # 2. bisection on the entry index, warm-started from the last feasible solution
-    k_lo = 0  # the initial state is outside the band
+        raise SolverError(
+            f"time_optimal: no entry into the band within horizon_s = {horizon_s:g} s (the "
+            "band slack is positive at the last sample); expected a longer horizon"
+        )
+    best_w = w
+    # 2. the smallest feasible k: bisection until two infeasible k are known, then the secant of
+    #    their band slacks (about linear in k near the entry: measured 5-7 mm/s per sample on
+    #    the paper's start), always inside the bracket (k_lo, k_hi)
+    k_lo = 0
+    misses: list[tuple[int, float]] = []
     while k_hi - k_lo > 1:
         k = (k_lo + k_hi) // 2
-        w, slack, status, lam_k = ocp.solve(k, best_w, None)
-        ok = slack <= FEASIBLE_SLACK and status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        if len(misses) >= 2:
+            (k1, s1), (k2, s2) = sorted(misses)[-2:]
+            if s1 > s2:
+                k = math.ceil(k2 + s2 * (k2 - k1) / (s1 - s2) - 1e-9)
+        k = min(max(k, k_lo + 1), k_hi - 1)
+        w, slack, status, _ = ocp.solve(k, best_w, None)
+        ok = slack <= FEASIBLE_SLACK and status in _SOLVED
         solves.append((k, ok, slack, status))
         if ok:
-            k_hi, best_w, best_lam = k, w, lam_k
+            k_hi, best_w = k, w
         else:
             k_lo = k
-    del best_lam
-    assert best_w is not None
+            misses.append((k, slack))
     u_grid = ocp.inputs_of(best_w)
     x_ocp = ocp.states_of(best_w)
     t_star = k_hi * sc.dt
