@@ -69,6 +69,8 @@ test-robust: $(STAMP)
 # the issue's 300 s offset-free runs (minutes): skipped by make test
 test-slow: $(STAMP)
 	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_cli_offset_free.py -q
+	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_design_tuned.py tests/test_design_compare.py -q
+	AUVLAB_SLOW=1 MPLBACKEND=Agg $(BIN)/python -m pytest tests/test_ex11_key.py -q
 
 paper: $(BASE_STAMP)
 	MPLBACKEND=Agg $(BIN)/auvlab paper --out results
@@ -80,7 +82,13 @@ grade: $(BASE_STAMP)
 notebooks: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python scripts/execute_notebooks.py $(NB)
 
+# code lines of auvlab/ per module (no docstrings, comments, blanks); make loc BASE=4781bc6 compares
+.PHONY: loc
+loc:
+	$(PY) scripts/count_loc.py auvlab $(if $(BASE),--base $(BASE))
+
 bench: $(STAMP)
+	$(BIN)/python -m pip install -q -e ".[dev,bench]" $(PIN)
 	$(BIN)/python benchmarks/run_all.py
 
 # Base + every extra, resolved for every platform and Python >= 3.10 (one pin per Python version

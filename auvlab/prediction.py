@@ -28,8 +28,10 @@ from ._validation import (
     as_matrix,
     as_vector,
     check_finite_result,
+    check_horizons,
     check_int,
     check_work_size,
+    plain_system,
 )
 from .exceptions import ConfigurationError, DimensionError, SingularityError
 
@@ -55,14 +57,6 @@ def _system(
     if C is None:
         return Am, Bm
     return Am, Bm, as_matrix(C, "C", (None, n))
-
-
-def _horizons(Np: object, Nc: object) -> tuple[int, int]:
-    Np_i = check_int(Np, "Np", minimum=1)
-    Nc_i = Np_i if Nc is None else check_int(Nc, "Nc", minimum=1)
-    if Nc_i > Np_i:
-        raise ConfigurationError(f"Nc: expected 1 <= Nc <= Np = {Np_i}, got {Nc_i}")
-    return Np_i, Nc_i
 
 
 def augment_delta_u(
@@ -146,7 +140,7 @@ def prediction_matrices(
     [9.2325, 3.2147]
     """
     Am, Bm, Cm = _system(A_e, B_e, C_e)
-    Np_i, Nc_i = _horizons(Np, Nc)
+    Np_i, Nc_i = check_horizons(Np, Nc)
     ny, nu = Cm.shape[0], Bm.shape[1]
     check_work_size("Np", Np, 8.0 * Np_i * ny * (Am.shape[0] + Nc_i * nu + nu))
     F = np.empty((Np_i * ny, Am.shape[0]))
@@ -239,13 +233,13 @@ def state_prediction(
     >>> pred.predict([0.0], [0.0], [1.0, 1.0]).round(3).tolist()
     [[0.6, 1.7, 2.8]]
     """
-    fast = _float_arrays(F, G, h)
+    fast = plain_system(F, G, h)
     if fast is None:
         Fm, Gm = _system(F, G, names=("F", "G"))
         hv = np.zeros(Gm.shape[0]) if h is None else as_vector(h, "h", Gm.shape[0])
     else:
         Fm, Gm, hv = fast
-    Np_i, Nc_i = _horizons(Np, Nc)
+    Np_i, Nc_i = check_horizons(Np, Nc)
     nx, nu = Gm.shape
     check_work_size("Np", Np, 8.0 * Np_i * nx * (3 * nx + nu + Nc_i * nu + 1))
     with np.errstate(over="ignore", invalid="ignore"):
@@ -261,24 +255,6 @@ def state_prediction(
             "auvlab.discretize)",
         )
     return pred
-
-
-def _float_arrays(
-    F: ArrayLike, G: ArrayLike, h: ArrayLike | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """(F, G, h) if they are finite float64 ndarrays of matching shapes, else None."""
-    if not (type(F) is np.ndarray and type(G) is np.ndarray and type(h) is np.ndarray):
-        return None
-    if F.ndim != 2 or G.ndim != 2 or h.ndim != 1:
-        return None
-    nx, nu = G.shape
-    if F.shape != (nx, nx) or h.shape != (nx,) or nx == 0 or nu == 0:
-        return None
-    if F.dtype != np.float64 or G.dtype != np.float64 or h.dtype != np.float64:
-        return None
-    if not (np.isfinite(F).all() and np.isfinite(G).all() and np.isfinite(h).all()):
-        return None
-    return F, G, h
 
 
 @lru_cache(maxsize=32)
@@ -320,7 +296,7 @@ def _check_F_Phi(F: ArrayLike, Phi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     return Fm, Pm
 
 
-def _check_nu(n_inputs: object, Phi: np.ndarray) -> int:
+def _check_nu(n_inputs: int, Phi: np.ndarray) -> int:
     nu = check_int(n_inputs, "n_inputs", minimum=1)
     if Phi.shape[1] % nu:
         raise DimensionError(

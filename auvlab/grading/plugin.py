@@ -52,12 +52,12 @@ import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
-from types import ModuleType
+from types import FrameType, ModuleType
 from typing import IO, Any
 
 import pytest
 
-from ._common import DEFAULT_TIMEOUT, MAX_OUTPUT_CHARS, STATUSES, STUDENT_FILE
+from ._common import DEFAULT_TIMEOUT, MAX_OUTPUT_CHARS, STATUSES, STUDENT_FILE, import_failure
 from .mutation import ArgumentMutatedError, GuardedModule
 from .proxy import GraderTimeout, StudentProxy, SubmissionRejected, Worker, WorkerGone, Zygote
 from .proxy import StudentImportError as ProxyImportError
@@ -106,7 +106,7 @@ class StudentImportError(Exception):
 # timeouts
 
 
-def _on_alarm(signum: int, frame: object) -> None:
+def _on_alarm(signum: int, frame: FrameType | None) -> None:
     raise GradingTimeout()
 
 
@@ -192,9 +192,11 @@ def classify_exception(
         return "error", f"grading problem: {exc}"
     if isinstance(exc, ProxyImportError):
         return ("timeout" if exc.timed_out else "error"), str(exc)
-    if getattr(exc, "remote_exit", None) is not None:
-        return "error", f"your code called sys.exit({exc.remote_exit}){_where(entries)}"
-    if remote is not None and isinstance(exc, OSError) and exc.remote_errno == errno.EFBIG:
+    exit_code = getattr(exc, "remote_exit", None)
+    if exit_code is not None:
+        return "error", f"your code called sys.exit({exit_code}){_where(entries)}"
+    efbig = isinstance(exc, OSError) and getattr(exc, "remote_errno", None) == errno.EFBIG
+    if remote is not None and efbig:
         return (
             "error",
             f"your code printed more than the output limit{_where(entries)}; print less",
@@ -529,9 +531,9 @@ def _import_student(state: _State, path: Path) -> ModuleType:
         raise cached
     job = path.parent.name
     if not path.is_file():
-        error = StudentImportError(f"{STUDENT_FILE} not found at {path}")
-        state.students[key] = error
-        raise error
+        missing = StudentImportError(f"{STUDENT_FILE} not found at {path}")
+        state.students[key] = missing
+        raise missing
     state.emit(event="student_import", job=job, phase="begin")
     spec = importlib.util.spec_from_file_location("student", path)
     assert spec is not None and spec.loader is not None
@@ -554,19 +556,8 @@ def _import_student(state: _State, path: Path) -> ModuleType:
             timed_out=True,
         )
     except BaseException as exc:
-        tb = exc.__traceback__
-        line = None
-        while tb is not None:
-            if Path(tb.tb_frame.f_code.co_filename).name == STUDENT_FILE:
-                line = tb.tb_lineno
-            tb = tb.tb_next
-        at = f" at line {line}" if line else ""
-        what = (
-            f"called sys.exit({exc.code!r})"
-            if isinstance(exc, SystemExit)
-            else f"raised {type(exc).__name__}: {exc}"
-        )
-        error = StudentImportError(f"{STUDENT_FILE} could not be imported: it {what}{at}")
+        what = import_failure(exc, lambda name: Path(name).name == STUDENT_FILE)
+        error = StudentImportError(f"{STUDENT_FILE} could not be imported: it {what}")
     finally:
         if previous is None:
             sys.modules.pop("student", None)

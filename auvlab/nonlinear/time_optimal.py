@@ -138,6 +138,36 @@ class TimeOptimalResult:
     margin: float
     meta: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def status(self) -> str:
+        """ "certified" when the replay meets every limit and the band, else "replay_failed"."""
+        return "certified" if self.replay_ok else "replay_failed"
+
+    @property
+    def replay_violations(self) -> dict[str, float]:
+        """The replay's largest violation of each limit (:attr:`violations`)."""
+        return dict(self.violations)
+
+    @property
+    def max_replay_violation(self) -> float:
+        """The largest of :attr:`violations` (0 when every limit and the band hold)."""
+        return float(max(self.violations.values(), default=0.0))
+
+    @property
+    def replay_settling_time_s(self) -> float | None:
+        """The replay's settling time [s]: the first sample from which the speed stays in the band.
+
+        Measured on the samples (as :func:`auvlab.paper.summarize`), so it is at most
+        :attr:`time_optimal_s`; None if the replay leaves the band at its end.
+        """
+        speed = self.replay.x[StateIdx.U]
+        ref = self.replay.x[StateIdx.U, 0] * 0.0 + self.meta.get("speed_ref", 1.0)
+        outside = np.flatnonzero(np.abs(speed - ref) > self.band)
+        if outside.size == 0:
+            return 0.0
+        last = int(outside[-1])
+        return None if last + 1 >= speed.size else float(self.replay.t[last + 1])
+
 
 class _OCP:
     """The elastic NLP of P(k) on a fixed grid, built once; k changes only bounds."""
@@ -538,4 +568,5 @@ def time_optimal(
         solve_time_s=time.perf_counter() - t_start,
         band=half,
         margin=margin,
+        meta={"speed_ref": float(sc.speed_ref), "horizon_s": N * sc.dt, "model": model},
     )
