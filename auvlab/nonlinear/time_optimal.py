@@ -140,7 +140,7 @@ class TimeOptimalResult:
 
     @property
     def status(self) -> str:
-        """ "certified" when the replay meets every limit and the band, else "replay_failed"."""
+        """The replay's verdict: "certified" (every limit and the band hold) or "replay_failed"."""
         return "certified" if self.replay_ok else "replay_failed"
 
     @property
@@ -161,7 +161,7 @@ class TimeOptimalResult:
         :attr:`time_optimal_s`; None if the replay leaves the band at its end.
         """
         speed = self.replay.x[StateIdx.U]
-        ref = self.replay.x[StateIdx.U, 0] * 0.0 + self.meta.get("speed_ref", 1.0)
+        ref = float(self.meta.get("speed_ref", 1.0))
         outside = np.flatnonzero(np.abs(speed - ref) > self.band)
         if outside.size == 0:
             return 0.0
