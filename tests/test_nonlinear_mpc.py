@@ -104,3 +104,45 @@ def test_step_checks_its_arguments(nmpc10):
         nmpc10.step(x0[:5], u0)
     with pytest.raises(auv.NonFiniteError, match="u_prev"):
         nmpc10.step(x0, np.full(5, np.nan))
+
+
+@pytest.mark.slow
+def test_paper_run_at_np40_matches_the_linear_mpc_cost():
+    """The paper's whole run (240 s, Np = 40): every step solved, Table 2 held, and the closed-loop
+    cost within 1 % of the linear MPC's (measured: 8071.8 against 8072.2) — on this step the
+    successive linearization loses almost nothing; the slow settling is the horizon's."""
+    from auvlab.nonlinear import closed_loop_cost
+
+    x0, u0 = SCENARIO.initial_condition()
+    lin = SCENARIO.controller(40)
+    nmpc = NonlinearMPC.from_scenario(SCENARIO, Np=40)
+    res_l = auv.simulate_closed_loop(lin, x0, u0, SCENARIO.t_final)
+    res_n = auv.simulate_closed_loop(nmpc, x0, u0, SCENARIO.t_final)
+    assert all(i.status == "solved" for i in res_n.info)
+    s_n = summarize(res_n, SCENARIO)
+    assert all(v <= 1e-6 for v in s_n["violations"].values())
+    J_l, J_n = closed_loop_cost(res_l, lin, u0), closed_loop_cost(res_n, nmpc, u0)
+    assert abs(J_n - J_l) <= 0.01 * J_l, (J_n, J_l)
+    s_l = summarize(res_l, SCENARIO)
+    assert abs(s_n["settling_time"] - s_l["settling_time"]) <= 2.0
+
+
+def test_closed_loop_cost_is_the_stage_cost_of_the_run(nmpc10):
+    """Σ (x_k − X_M)ᵀQ(x_k − X_M) + Σ Δu_kᵀRΔu_k, by hand on a two-step run."""
+    from auvlab.nonlinear import closed_loop_cost
+
+    x0, u0 = SCENARIO.initial_condition()
+    lin = SCENARIO.controller(5)
+    res = auv.simulate_closed_loop(lin, x0, u0, 0.5)
+    p = lin.horizon.problem
+    J = 0.0
+    u_prev = u0[lin.input_indices]
+    for k in range(2):
+        e = res.x[:, k + 1] - lin.x_ref
+        du = res.u[lin.input_indices, k] - u_prev
+        J += e @ p.Q @ e + du @ p.R @ du
+        u_prev = res.u[lin.input_indices, k]
+    assert closed_loop_cost(res, lin, u0) == pytest.approx(J, rel=1e-12)
+    assert closed_loop_cost(res, nmpc10, u0) == pytest.approx(J, rel=1e-12)  # same weights
+    with pytest.raises(auv.ConfigurationError, match="controller"):
+        closed_loop_cost(res, object(), u0)
