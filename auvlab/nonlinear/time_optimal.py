@@ -524,11 +524,15 @@ def time_optimal(
     # 2. the smallest feasible k: bisection until two infeasible k are known, then the secant of
     #    their band slacks (about linear in k near the entry: measured 5-7 mm/s per sample on
     #    the paper's start), always inside the bracket (k_lo, k_hi)
+    #    (a secant probe that turns out feasible is followed by a bisection, so that a secant
+    #    from far points cannot walk down the bracket one sample at a time)
     k_lo = 0
     misses: list[tuple[int, float]] = []
+    secant_hit = False
     while k_hi - k_lo > 1:
         k = (k_lo + k_hi) // 2
-        if len(misses) >= 2:
+        use_secant = len(misses) >= 2 and not secant_hit
+        if use_secant:
             (k1, s1), (k2, s2) = sorted(misses)[-2:]
             if s1 > s2:
                 k = math.ceil(k2 + s2 * (k2 - k1) / (s1 - s2) - 1e-9)
@@ -536,6 +540,7 @@ def time_optimal(
         w, slack, status, _ = ocp.solve(k, best_w, None)
         ok = slack <= FEASIBLE_SLACK and status in _SOLVED
         solves.append((k, ok, slack, status))
+        secant_hit = ok and use_secant
         if ok:
             k_hi, best_w = k, w
         else:
