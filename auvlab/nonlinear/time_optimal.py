@@ -485,7 +485,10 @@ def time_optimal(
 
     Notes
     -----
-    The formulation is in the module docstring and ``docs/design/nonlinear.md``.
+    The formulation is in the module docstring and ``docs/design/nonlinear.md``. The floor is
+    that of the vehicle in still water: ``scenario.current`` (a disturbance of the plant that no
+    controller knows) and the sensor settings are not used. On the paper's scenario: T* = 33.75 s
+    (80 s grid; the same with ``model="full"``), about 30–50 s of CPU.
     """
     t_start = time.perf_counter()
     sc = _check_scenario(scenario)
