@@ -57,7 +57,8 @@ def test_small_step_is_certified_by_the_replay(small):
 @pytest.mark.slow
 def test_no_mpc_settles_faster_than_the_floor(small):
     x0, u0 = SMALL.initial_condition()
-    res = auv.simulate_closed_loop(SMALL.controller(20), x0, u0, 30.0)
+    # a well-tuned MPC (long horizon, short control horizon: 25 s here) and still above the floor
+    res = auv.simulate_closed_loop(SMALL.controller(80, 10), x0, u0, 60.0)
     settle = summarize(res, SMALL)["settling_time"]
     assert settle is not None and settle >= small.time_optimal_s
 

@@ -115,7 +115,8 @@ class TimeOptimalResult:
     replay_ok : bool
         Every violation ≤ 1e-6.
     solves : tuple of (int, bool, float, str)
-        The bisection: (k, feasible, largest band slack [m/s], IPOPT status) per NLP.
+        The search: (k, feasible, largest band slack [m/s], IPOPT status) per NLP, and the entry
+        index read off the solution of P(1) (status "P(1) solution": that solution solves it).
     solve_time_s : float
         Wall time of the whole computation [s].
     band, margin : float
@@ -524,6 +525,7 @@ def time_optimal(
             "band slack is positive at the last sample); expected a longer horizon"
         )
     best_w = w
+    solves.append((k_hi, True, 0.0, "P(1) solution"))  # it solves P(k_hi): its slack is 0 there
     # 2. the smallest feasible k: bisection until two infeasible k are known, then the secant of
     #    their band slacks (about linear in k near the entry: measured 5-7 mm/s per sample on
     #    the paper's start), always inside the bracket (k_lo, k_hi)
