@@ -67,11 +67,11 @@ MAX_DT = 60.0
 """Largest sample time [s] a controller accepts (as the simulation: :mod:`auvlab.simulate`)."""
 
 
-def _check_weight_size(value: object, name: str, names: Sequence[str]) -> None:
+def _check_weight_size(value: ArrayLike, name: str, names: Sequence[str]) -> None:
     """A weight given as an array must have one entry (or row) per name, named in the message."""
     if value is None or isinstance(value, (str, bytes)):
         return  # MPCProblem.create names these
-    shape = np.shape(value)  # type: ignore[call-overload]
+    shape = np.shape(value)
     n = len(names)
     if shape not in ((n,), (n, n)) and not (n == 1 and shape == ()):
         from ..exceptions import DimensionError
@@ -482,7 +482,7 @@ class MPCController(_Controller):
         """(A, B, drift) at (x, u): the exact Jacobian, or central differences."""
         return self.model.linearize(xv, up, self._input_idx)
 
-    def set_disturbance(self, disturbance: object) -> None:
+    def set_disturbance(self, disturbance: ArrayLike) -> None:
         """Set the disturbance estimate E d̂ (12,) added to the drift of every prediction.
 
         Parameters

@@ -683,7 +683,7 @@ def _rate_box(du_min: np.ndarray, du_max: np.ndarray, Nc: int) -> tuple[np.ndarr
 # Table 2 as plain matrices
 
 
-def _bound(value: object, name: str, size: int | None) -> np.ndarray:
+def _bound(value: ArrayLike, name: str, size: int | None) -> np.ndarray:
     """A bound vector with ±inf allowed (no NaN); a scalar is one entry."""
     vec = as_vector(value, name, size, finite=False)
     if np.any(np.isnan(vec)):
