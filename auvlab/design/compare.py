@@ -52,21 +52,25 @@ def _nmpc(sc: PaperScenario) -> Any:
 
 
 def _time_optimal(sc: PaperScenario) -> dict[str, Any]:
-    """The time-optimal limit (:func:`auvlab.nonlinear.time_optimal`) as a dict."""
-    from .. import nonlinear
-
-    fn = getattr(nonlinear, "time_optimal", None)
-    if fn is None:
+    """The time-optimal limit (:func:`auvlab.nonlinear.time_optimal.time_optimal`) as a dict."""
+    try:
+        from ..nonlinear.time_optimal import time_optimal
+    except ImportError as exc:
         raise MissingDependencyError(
-            "time_optimal: expected auvlab.nonlinear.time_optimal, which this installation "
-            "does not have"
-        )
-    res = fn(sc)
+            f"time_optimal: expected auvlab.nonlinear.time_optimal, got ImportError ({exc})"
+        ) from None
+    res = time_optimal(sc)
     out: dict[str, Any] = {"time_optimal_s": float(res.time_optimal_s)}
-    for key in ("status", "replay_violations", "max_replay_violation", "replay_settling_time_s"):
+    for key in ("replay_ok", "violations", "solve_time_s", "entry_index"):
         if hasattr(res, key):
             val = getattr(res, key)
-            out[key] = val if isinstance(val, (str, dict)) else _to_json_number(val)
+            out[key] = (
+                {k: _to_json_number(v) for k, v in val.items()}
+                if isinstance(val, dict)
+                else val
+                if isinstance(val, (bool, str))
+                else _to_json_number(val)
+            )
     return out
 
 
