@@ -23,7 +23,8 @@ from auvlab.design.montecarlo import (
     write_monte_carlo,
 )
 from auvlab.exceptions import ConfigurationError
-from auvlab.paper import PaperScenario
+from auvlab.design.metrics import step_metrics
+from auvlab.paper import PaperScenario, summarize
 from auvlab.vehicles.npsauv import NPSAUV
 
 SLOW = pytest.mark.skipif(
@@ -78,6 +79,23 @@ def test_writer_with_stubbed_references(tmp_path):
     assert "not available: RuntimeError" in comp.table()
     # the folder is an auvlab result: a second run replaces it
     write_comparison(comp, out)
+
+
+def test_settling_uses_the_band_of_the_paper_summary_and_the_time_optimal_limit():
+    """settling_time_s is measured in the band T* is (1 % of 1 m/s), not 1 % of the 0.5 m/s step."""
+    sc = PaperScenario()
+    comp = run_comparison(sc, t_final=160.0, jobs=1,
+                          controllers={"paper_np40": lambda s: s.controller(40)},
+                          references={})  # fmt: skip
+    res = comp.results["paper_np40"]
+    by_summary = summarize(res, sc)["settling_time"]
+    got = comp.entries["paper_np40"]["settling_time_s"]
+    assert by_summary is not None and got is not None
+    # summarize takes the first sample after the last one outside, compare interpolates
+    assert by_summary - sc.dt <= got <= by_summary
+    # and the band of the step (0.005 m/s) would settle measurably later
+    tighter = step_metrics(res.t, res.state("u"), y0=sc.u_initial, ref=sc.speed_ref)
+    assert tighter.settling_time > got + 1.0
 
 
 def test_compare_cli_refuses_bad_options(capsys):

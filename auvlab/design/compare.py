@@ -3,7 +3,8 @@
 :func:`run_comparison` simulates each controller of a registry (:data:`COMPARISON`: a factory
 ``scenario -> controller`` per name) on the same plant from the paper's initial state, one
 joblib (loky) task per controller, and measures each the same way: settling time and overshoot
-(:func:`~auvlab.design.metrics.step_metrics`, 1 % of the step), the largest violation of every
+(:func:`~auvlab.design.metrics.step_metrics` with the band of the time-optimal limit:
+``settle_band`` of the reference, 0.01 m/s, the paper's "1 % of 1 m/s"), the largest violation of every
 Table 2 limit (:func:`~auvlab.design.metrics.limit_violations`), and the compute time of each
 ``step`` call, timed around the call (so every controller is timed alike; with ``jobs > 1`` the
 timings are those of parallel runs). The references of :data:`REFERENCES` (the time-optimal
@@ -142,7 +143,10 @@ def _run_controller(
     speed = res.state("u")
     entry: dict[str, Any]
     if np.all(np.isfinite(speed)):
-        m = step_metrics(res.t, speed, y0=sc.u_initial, ref=sc.speed_ref)
+        # the band of the time-optimal limit and of the paper's summary (settle_band of the
+        # reference), written as a fraction of the step for step_metrics
+        band = sc.settle_band * abs(sc.speed_ref) / abs(sc.speed_ref - sc.u_initial)
+        m = step_metrics(res.t, speed, y0=sc.u_initial, ref=sc.speed_ref, band=band)
         entry = {"settling_time_s": m.settling_time, "overshoot_pct": m.overshoot_pct,
                  "final_speed": m.final_value}  # fmt: skip
     else:
