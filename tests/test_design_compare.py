@@ -13,6 +13,7 @@ import pytest
 from auvlab.cli import main
 from auvlab.design import LQRController, PIController
 from auvlab.design.compare import run_comparison, write_comparison
+from auvlab.design.metrics import step_metrics
 from auvlab.design.montecarlo import (
     ADDED_MASS,
     DRAG,
@@ -23,7 +24,6 @@ from auvlab.design.montecarlo import (
     write_monte_carlo,
 )
 from auvlab.exceptions import ConfigurationError
-from auvlab.design.metrics import step_metrics
 from auvlab.paper import PaperScenario, summarize
 from auvlab.vehicles.npsauv import NPSAUV
 
