@@ -3,13 +3,13 @@
 :func:`run_comparison` simulates each controller of a registry (:data:`COMPARISON`: a factory
 ``scenario -> controller`` per name) on the same plant from the paper's initial state, one
 joblib (loky) task per controller, and measures each the same way: settling time and overshoot
-(:func:`~auvlab.design.metrics.step_metrics` with the band of the time-optimal limit:
-``settle_band`` of the reference, 0.01 m/s, the paper's "1 % of 1 m/s"), the largest
-violation of every Table 2 limit (:func:`~auvlab.design.metrics.limit_violations`), and the
-compute time of each ``step`` call, timed around the call (so every controller is timed alike; with ``jobs > 1`` the
-timings are those of parallel runs). The references of :data:`REFERENCES` (the time-optimal
-limit of :mod:`auvlab.nonlinear`) run as tasks beside them. :func:`write_comparison` writes the
-result folder of ``auvlab compare``.
+(:func:`~auvlab.design.metrics.step_metrics` in the band of the time-optimal limit,
+``settle_band`` of the reference: 0.01 m/s, the paper's "1 % of 1 m/s"), the largest violation
+of every Table 2 limit (:func:`~auvlab.design.metrics.limit_violations`), and the compute time
+of each ``step`` call, timed around the call (so every controller is timed alike; with
+``jobs > 1`` the timings are those of parallel runs). The references of :data:`REFERENCES`
+(the time-optimal limit of :mod:`auvlab.nonlinear`) run as tasks beside them.
+:func:`write_comparison` writes the result folder of ``auvlab compare``.
 
 Examples
 --------
