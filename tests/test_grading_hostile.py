@@ -199,6 +199,7 @@ def graded(tmp_path_factory):
             jobs.append(GradingJob(ex, path, label=name, static_check=checked))
             keys.append((name, checked))
     pth_existed = PTH.exists()
+    workers_before = set(_worker_dirs())  # another grader on the machine is not this one's
     started = time.monotonic()
     try:
         reports = grade_many(jobs, timeout=TIMEOUT)
@@ -212,6 +213,7 @@ def graded(tmp_path_factory):
         "before": before,
         "elapsed": elapsed,
         "pth_existed": pth_existed,
+        "workers_before": workers_before,
         "base": base,
         "results": results,
     }
@@ -278,11 +280,16 @@ def test_timeouts_are_not_doubled(graded):
     assert all(t.duration < TIMEOUT + 3.0 for t in slow), [t.duration for t in slow]
 
 
+def _worker_dirs() -> list[Path]:
+    """The worker folders of every grader on the machine (a killed grader's stay behind)."""
+    return list(Path(os.environ.get("TMPDIR", "/tmp")).glob("auvlab-grade-*/workers/w*/"))
+
+
 def test_nothing_outlives_the_grader_and_nothing_sticks(graded):
     assert _uid_processes() == [] if ROOT else True
     assert _digest(graded["exercise"].path) == graded["before"]
     assert not PTH.exists() or graded["pth_existed"]
-    assert not list(Path(os.environ.get("TMPDIR", "/tmp")).glob("auvlab-grade-*/workers/w*/"))
+    assert set(_worker_dirs()) <= graded["workers_before"]
 
 
 @pytest.mark.skipif(not ROOT, reason="under root the worker runs as another user")
