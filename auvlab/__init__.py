@@ -99,7 +99,7 @@ if TYPE_CHECKING:
     from importlib.machinery import ModuleSpec
     from types import ModuleType
 
-    from . import estimation, grading, plotting
+    from . import design, estimation, grading, nonlinear, plotting
 
 # Old module paths. The renamed modules (``auvlab.linearize`` is now the function) are the same
 # module objects under their old names; the flat QP/MPC modules that became auvlab.mpc are loaded
@@ -144,8 +144,8 @@ _sys.meta_path.append(_MovedModules())
 
 
 def __getattr__(name: str) -> Any:
-    """``auvlab.plotting``, ``.grading`` (matplotlib, pytest), ``.estimation``: on first use."""
-    if name in ("plotting", "grading", "estimation"):
+    """``auvlab.plotting``, ``.grading``, ``.estimation``, ``.design``, ``.nonlinear``: on use."""
+    if name in ("plotting", "grading", "estimation", "design", "nonlinear"):
         return _import_module(f".{name}", __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
@@ -190,6 +190,7 @@ __all__ = [
     "build_condensed_qp",
     "crossflow_forces",
     "current_plant",
+    "design",
     "discretize",
     "estimation",
     "euler_discretize",
@@ -207,6 +208,7 @@ __all__ = [
     "kinematics_jacobian",
     "linearize",
     "mass_matrix",
+    "nonlinear",
     "one_blas_thread",
     "paper",
     "planned_inputs",

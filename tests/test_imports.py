@@ -55,3 +55,14 @@ def test_plotting_and_grading_load_on_first_use():
     assert {"auvlab.plotting", "auvlab.grading"} <= mods
     # pyplot itself comes with the first figure, not with the module
     assert "matplotlib.pyplot" not in mods
+
+
+def test_design_and_nonlinear_load_on_first_use_and_casadi_joblib_later():
+    assert not {"auvlab.design", "auvlab.nonlinear", "casadi", "joblib"} & modules_after(
+        "import auvlab"
+    )
+    mods = modules_after("import auvlab\nauvlab.design.step_metrics, auvlab.nonlinear.NonlinearMPC")
+    assert {"auvlab.design", "auvlab.nonlinear"} <= mods
+    assert "casadi" not in mods and "joblib" not in mods  # until a model or a study is built
+    code = "import auvlab\nauvlab.nonlinear.casadi_dynamics()"
+    assert "casadi" in modules_after(code)
