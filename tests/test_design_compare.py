@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 import os
@@ -12,6 +13,7 @@ import pytest
 
 from auvlab.cli import main
 from auvlab.design import LQRController, PIController
+from auvlab.design import montecarlo as mc
 from auvlab.design.compare import run_comparison, write_comparison
 from auvlab.design.metrics import step_metrics
 from auvlab.design.montecarlo import (
@@ -23,8 +25,10 @@ from auvlab.design.montecarlo import (
     run_monte_carlo,
     write_monte_carlo,
 )
+from auvlab.disturbances import current_plant
 from auvlab.exceptions import ConfigurationError
 from auvlab.paper import PaperScenario, summarize
+from auvlab.simulate import simulate_closed_loop
 from auvlab.vehicles.npsauv import NPSAUV
 
 SLOW = pytest.mark.skipif(
@@ -198,3 +202,49 @@ def test_parts_of_a_study_merge_into_the_whole():
     assert strip == [{k: v for k, v in r.items() if k != "wall_s"} for r in whole.records]
     with pytest.raises(ConfigurationError, match="more than one part"):
         MonteCarloResult.merge([parts[0], parts[0]])
+
+
+def test_monte_carlo_settles_in_the_band_of_compare():
+    """A run's settling_time_s is in 1 % of 1 m/s (as compare, summarize and T*), the tighter
+    1 % of the step is kept beside it."""
+    sc = dataclasses.replace(PaperScenario(), t_final=150.0)
+    rec = mc._one_run(sc, "pi", 2, 0, 1)
+    draw = draw_mismatch(np.random.default_rng([0, 2]))
+    plant = current_plant(draw["current"], mismatched_vehicle(draw))
+    x0, u0 = sc.initial_condition()
+    res = simulate_closed_loop(PIController.from_scenario(sc), x0, u0, sc.t_final, plant=plant)
+    by_summary = summarize(res, sc)["settling_time"]
+    assert by_summary is not None and rec["settling_time_step_band_s"] is not None
+    assert by_summary - sc.dt <= rec["settling_time_s"] <= by_summary
+    assert rec["settling_time_step_band_s"] > rec["settling_time_s"]
+    assert mc.settle_band(sc) == pytest.approx(0.02)
+
+
+def test_the_nmpc_is_built_once_per_process_and_reset_before_each_run(monkeypatch):
+    built, resets = [], []
+
+    class Fake:
+        def __init__(self, sc):
+            built.append(sc)
+
+        def reset(self):
+            resets.append(1)
+
+    monkeypatch.setitem(mc.CONTROLLERS, "nmpc", Fake)
+    monkeypatch.setattr(mc, "_BUILT", {})
+    sc = PaperScenario()
+    a, b = mc._controller("nmpc", sc), mc._controller("nmpc", sc)
+    assert a is b and len(built) == 1 and len(resets) == 2
+    assert mc._controller("nmpc", dataclasses.replace(sc, t_final=10.0)) is not a
+    assert isinstance(mc._controller("pi", sc), PIController)  # the others: one per run
+
+
+@SLOW
+def test_a_reused_nmpc_runs_as_a_fresh_one(monkeypatch):
+    monkeypatch.setattr(mc, "_BUILT", {})
+    sc = dataclasses.replace(PaperScenario(), t_final=3.0)
+    first, again = (mc._one_run(sc, "nmpc", 3, 0, 1) for _ in range(2))
+    mc._BUILT.clear()
+    fresh = mc._one_run(sc, "nmpc", 3, 0, 1)
+    for key in first.keys() - {"wall_s"}:
+        assert first[key] == again[key] == fresh[key], key

@@ -34,7 +34,7 @@ from ..exceptions import ConfigurationError, MissingDependencyError
 from ..paper import PaperScenario
 from ..simulate import ClosedLoopResult, simulate_closed_loop
 from .metrics import LIMIT_NAMES, limit_violations, step_metrics
-from .montecarlo import CONTROLLERS
+from .montecarlo import CONTROLLERS, settle_band
 
 __all__ = [
     "COMPARISON",
@@ -43,13 +43,6 @@ __all__ = [
     "run_comparison",
     "write_comparison",
 ]
-
-
-def _nmpc(sc: PaperScenario) -> Any:
-    """The nonlinear MPC at the paper's horizon Np = 40 (:mod:`auvlab.nonlinear`)."""
-    from ..nonlinear import NonlinearMPC
-
-    return NonlinearMPC.from_scenario(sc, Np=40)
 
 
 def _time_optimal(sc: PaperScenario) -> dict[str, Any]:
@@ -86,7 +79,7 @@ COMPARISON: dict[str, Callable[[PaperScenario], Any]] = {
     "paper_mpc_np40": CONTROLLERS["paper_mpc_np40"],
     "tuned_mpc": CONTROLLERS["tuned_mpc"],
     "ltv_mpc": CONTROLLERS["ltv_mpc"],
-    "nmpc": _nmpc,
+    "nmpc": CONTROLLERS["nmpc"],
     "pi": CONTROLLERS["pi"],
     "lqr_clipped": CONTROLLERS["lqr_clipped"],
     "unconstrained_clipped": CONTROLLERS["unconstrained_clipped"],
@@ -143,10 +136,7 @@ def _run_controller(
     speed = res.state("u")
     entry: dict[str, Any]
     if np.all(np.isfinite(speed)):
-        # the band of the time-optimal limit and of the paper's summary (settle_band of the
-        # reference), written as a fraction of the step for step_metrics
-        band = sc.settle_band * abs(sc.speed_ref) / abs(sc.speed_ref - sc.u_initial)
-        m = step_metrics(res.t, speed, y0=sc.u_initial, ref=sc.speed_ref, band=band)
+        m = step_metrics(res.t, speed, y0=sc.u_initial, ref=sc.speed_ref, band=settle_band(sc))
         entry = {"settling_time_s": m.settling_time, "overshoot_pct": m.overshoot_pct,
                  "final_speed": m.final_value}  # fmt: skip
     else:

@@ -87,16 +87,24 @@ def _tuned_ltv(sc: PaperScenario) -> LTVMPCController:
     return LTVMPCController.from_scenario(sc, 80, 20, terminal="lqr", **bryson_overrides())
 
 
+def _nmpc(sc: PaperScenario) -> Any:
+    """The nonlinear MPC at the paper's horizon Np = 40 (:mod:`auvlab.nonlinear`)."""
+    from ..nonlinear import NonlinearMPC
+
+    return NonlinearMPC.from_scenario(sc, Np=40)
+
+
 CONTROLLERS: dict[str, Callable[[PaperScenario], Any]] = {
     "paper_mpc_np40": lambda sc: sc.controller(40),
     "tuned_mpc": tuned_controller,
     "ltv_mpc": _tuned_ltv,
+    "nmpc": _nmpc,
     "pi": PIController.from_scenario,
     "lqr_clipped": LQRController.from_scenario,
     "unconstrained_clipped": lambda sc: SaturatedMPC(sc, 40),
 }
-"""The linear controllers by name: a factory ``scenario -> controller`` each. ``ltv_mpc`` is the
-tuned design with the LTV prediction."""
+"""The controllers by name: a factory ``scenario -> controller`` each. ``ltv_mpc`` is the
+tuned design with the LTV prediction, ``nmpc`` the nonlinear MPC of the paper's cost."""
 
 DEFAULT_MONTE_CARLO = (
     "paper_mpc_np40",
@@ -105,11 +113,39 @@ DEFAULT_MONTE_CARLO = (
     "lqr_clipped",
     "unconstrained_clipped",
 )
-"""The controllers of a Monte Carlo run by default (``ltv_mpc`` costs ten times more per step;
-name it to include it)."""
+"""The controllers of a Monte Carlo run by default (a step of ``ltv_mpc`` costs about 6 times the
+tuned MPC's, of ``nmpc`` 16 times, in ``auvlab compare``; name them to include them)."""
 
-MPC_NAMES = ("paper_mpc_np40", "tuned_mpc", "ltv_mpc")
+MPC_NAMES = ("paper_mpc_np40", "tuned_mpc", "ltv_mpc", "nmpc")
 """The constrained MPCs (their hard limits must never break)."""
+
+
+REUSED = ("nmpc",)
+"""Controllers built once per worker process and ``reset()`` before each run (the NLP and its
+solver take seconds to build; a reset one is the fresh one: the warm start is its only state)."""
+
+_BUILT: dict[str, tuple[PaperScenario, Any]] = {}
+
+
+def settle_band(scenario: PaperScenario) -> float:
+    """The settling band of ``auvlab compare`` and the time-optimal limit, per unit of step.
+
+    ``settle_band`` of the reference (0.01 m/s for the paper's 1 m/s, its "1 %"), written as a
+    fraction of the step |ref − u₀| for :func:`~auvlab.design.metrics.step_metrics` (0.02 on the
+    paper's 0.5 → 1 m/s step).
+    """
+    sc = scenario
+    return sc.settle_band * abs(sc.speed_ref) / abs(sc.speed_ref - sc.u_initial)
+
+
+def _controller(name: str, scenario: PaperScenario) -> Any:
+    if name not in REUSED:
+        return CONTROLLERS[name](scenario)
+    if name not in _BUILT or _BUILT[name][0] != scenario:
+        _BUILT[name] = (scenario, CONTROLLERS[name](scenario))
+    ctrl = _BUILT[name][1]
+    ctrl.reset()
+    return ctrl
 
 
 def draw_mismatch(rng: np.random.Generator) -> dict[str, Any]:
@@ -154,7 +190,7 @@ def _one_run(
     x0, u0 = scenario.initial_condition()
     t0 = time.perf_counter()
     with one_blas_thread():
-        ctrl = CONTROLLERS[name](scenario)
+        ctrl = _controller(name, scenario)
         res = simulate_closed_loop(
             ctrl, x0, u0, scenario.t_final, substeps=substeps, plant=plant,
             stop_on_nonfinite=False,
@@ -163,11 +199,14 @@ def _one_run(
     stopped = res.meta.get("stopped", "")
     speed = res.state("u")
     if stopped or not np.all(np.isfinite(speed)):
-        out.update(settling_time_s=None, overshoot_pct=None, final_speed=None)
+        out.update(settling_time_s=None, settling_time_step_band_s=None, overshoot_pct=None,
+                   final_speed=None)  # fmt: skip
     else:
-        m = step_metrics(res.t, speed, y0=scenario.u_initial, ref=scenario.speed_ref)
+        y0, ref = scenario.u_initial, scenario.speed_ref
+        m = step_metrics(res.t, speed, y0=y0, ref=ref, band=settle_band(scenario))
+        step_band = step_metrics(res.t, speed, y0=y0, ref=ref).settling_time
         out.update(settling_time_s=m.settling_time, overshoot_pct=m.overshoot_pct,
-                   final_speed=m.final_value)  # fmt: skip
+                   final_speed=m.final_value, settling_time_step_band_s=step_band)  # fmt: skip
     out["violations"] = limit_violations(res, scenario, u0)
     out["stopped"] = stopped
     out["qp_failures"] = res.qp_failures
@@ -265,7 +304,9 @@ class MonteCarloResult:
 
         Keys per controller: ``runs``, ``hard_violation_fraction`` (input magnitude or rate),
         ``any_violation_fraction`` (any Table 2 limit), ``settled_fraction``,
-        ``settling_time_s`` (percentiles over the settled runs), ``overshoot_pct``
+        ``settling_time_s`` (percentiles over the settled runs; in the band of
+        :func:`settle_band`), ``settled_fraction_step_band`` and ``settling_time_step_band_s``
+        (the same in 1 % of the step, half as wide), ``overshoot_pct``
         (percentiles), ``max_violation`` (the largest of each limit over the runs).
         """
         out: dict[str, dict[str, Any]] = {}
@@ -273,6 +314,7 @@ class MonteCarloResult:
             recs = [r for r in self.records if r["controller"] == name]
             n = len(recs)
             settle = [r["settling_time_s"] for r in recs if r["settling_time_s"] is not None]
+            tight = [t for r in recs if (t := r.get("settling_time_step_band_s")) is not None]
             over = [r["overshoot_pct"] for r in recs if r["overshoot_pct"] is not None]
             out[name] = {
                 "runs": n,
@@ -284,6 +326,8 @@ class MonteCarloResult:
                 ) / max(n, 1),
                 "settled_fraction": len(settle) / max(n, 1),
                 "settling_time_s": _percentiles(settle),
+                "settled_fraction_step_band": len(tight) / max(n, 1),
+                "settling_time_step_band_s": _percentiles(tight),
                 "overshoot_pct": _percentiles(over),
                 "max_violation": {
                     k: float(np.nanmax([r["violations"][k] for r in recs])) if recs else None
