@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import os
+import time
 
 import numpy as np
 import pytest
@@ -48,6 +49,32 @@ class _Hold:
 
 def _broken(sc):
     raise RuntimeError("no solver")
+
+
+def _pid(i):
+    time.sleep(1.0)  # loky looks at a worker's memory at most once a second
+    return os.getpid()
+
+
+def _churn(i):
+    """Build and free 400 MB in small blocks, as a CasADi NLP does: freed, glibc keeps them."""
+    blocks = [np.ones(1000) for _ in range(50_000)]
+    globals()["_LAST"] = blocks[-1]  # one block on top of the heap: no automatic trim
+    del blocks
+    return _pid(i)
+
+
+@pytest.mark.filterwarnings("ignore:A worker stopped while some jobs")  # the unwrapped case
+@pytest.mark.parametrize("wrap", [True, False])
+def test_a_worker_keeps_running_after_a_task_that_freed_much_memory(wrap):
+    """Trimmed (in_worker), the worker of the large task runs more tasks; loky retires it else."""
+    from joblib import Parallel, delayed
+
+    call = [(mc.in_worker, _churn if i == 2 else _pid, i) for i in range(8)]
+    if not wrap:
+        call = [c[1:] for c in call]
+    pids = Parallel(n_jobs=2)(delayed(c[0])(*c[1:]) for c in call)
+    assert (pids[2] in pids[4:]) is wrap
 
 
 def test_writer_with_stubbed_references(tmp_path):

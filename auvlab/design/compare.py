@@ -34,7 +34,7 @@ from ..exceptions import ConfigurationError, MissingDependencyError
 from ..paper import PaperScenario
 from ..simulate import ClosedLoopResult, simulate_closed_loop
 from .metrics import LIMIT_NAMES, limit_violations, step_metrics
-from .montecarlo import CONTROLLERS, settle_band
+from .montecarlo import CONTROLLERS, in_worker, settle_band
 
 __all__ = [
     "COMPARISON",
@@ -298,7 +298,7 @@ def run_comparison(
     entries: dict[str, dict[str, Any]] = {}
     ref_out: dict[str, dict[str, Any]] = {}
     calls = [
-        delayed(_run_reference if kind == "reference" else _run_controller)(sc, name, f)
+        delayed(in_worker)(_run_reference if kind == "reference" else _run_controller, sc, name, f)
         for kind, name, f in tasks
     ]
     for kind, name, value in Parallel(n_jobs=jobs, return_as="generator_unordered")(calls):

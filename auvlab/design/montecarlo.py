@@ -34,7 +34,10 @@ True
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import dataclasses
+import gc
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -125,6 +128,23 @@ REUSED = ("nmpc",)
 solver take seconds to build; a reset one is the fresh one: the warm start is its only state)."""
 
 _BUILT: dict[str, tuple[PaperScenario, Any]] = {}
+
+
+def in_worker(task: Callable[..., Any], *args: Any) -> Any:
+    """``task(*args)``, then the memory it freed handed back to the OS (glibc's ``malloc_trim``).
+
+    loky retires a worker whose resident memory has grown by more than 300 MB since its first
+    task (its guard against leaks) and, when tasks are queued, warns "A worker stopped while some
+    jobs were given to the executor"; when none are queued the pool just runs on with one worker
+    fewer. Building the CasADi NLP of the time-optimal limit grows a process by about 370 MB,
+    that of the nonlinear MPC by 210 MB; freed, most of it stays with the C allocator unless it
+    is trimmed. Trimmed after each task, a worker keeps only what it holds.
+    """
+    out = task(*args)
+    gc.collect()
+    with contextlib.suppress(OSError, AttributeError):  # not glibc: nothing to trim
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    return out
 
 
 def settle_band(scenario: PaperScenario) -> float:
@@ -464,7 +484,7 @@ def run_monte_carlo(
         with parallel_config(backend="dask" if client is not None else "loky",
                              n_jobs=jobs if client is None else -1):  # fmt: skip
             gen = Parallel(return_as="generator_unordered")(
-                delayed(_one_run)(sc, name, i, seed, substeps) for name, i in tasks
+                delayed(in_worker)(_one_run, sc, name, i, seed, substeps) for name, i in tasks
             )
             step = max(1, len(tasks) // 10)
             for k, rec in enumerate(gen, 1):
