@@ -6,7 +6,7 @@ of each controller named in ``--part`` in parts (``run_monte_carlo(first_run=k, 
 part of each controller per round, on the same joblib workers), and after every round writes
 each controller's merged parts (:meth:`MonteCarloResult.merge`: the records of one call over
 runs 0 … N − 1) to ``OUT/<controller>/``; it starts no new round after ``--until`` (UTC,
-HH:MM). The runs done are the runs reported::
+HH:MM). The runs done are the runs reported; ``--resume`` continues the studies found in OUT::
 
     .venv/bin/python scripts/nmpc_montecarlo.py --out docs/design --part ltv_mpc=20 nmpc=10 \\
         --until 11:15 --jobs 2
@@ -15,11 +15,22 @@ HH:MM). The runs done are the runs reported::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime as dt
+import json
 import sys
 from pathlib import Path
 
 from auvlab.design.montecarlo import MonteCarloResult, run_monte_carlo, write_monte_carlo
+from auvlab.paper import PaperScenario
+
+
+def load(folder: Path) -> MonteCarloResult:
+    """A study written by :func:`write_monte_carlo` (default scenario), read back."""
+    d = json.loads((folder / "montecarlo.json").read_text())
+    sc = dataclasses.replace(PaperScenario(), t_final=d["t_final_s"], current=(0.0, 0.0, 0.0))
+    return MonteCarloResult(sc, d["seed"], d["runs"], tuple(d["records"]), d["wall_s"],
+                            d["backend"], tuple(d["controllers"]), d["plant_substeps"])  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,12 +41,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=int, default=200, help="runs per controller (200)")
     ap.add_argument("--until", required=True, help="start no round after HH:MM UTC")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--resume", action="store_true", help="continue the studies found in OUT")
     args = ap.parse_args(argv)
     h, m = (int(v) for v in args.until.split(":"))
     now = dt.datetime.now(dt.UTC)
     deadline = now.replace(hour=h, minute=m, second=0, microsecond=0)
     parts: dict[str, list[MonteCarloResult]] = {}
     sizes = {name: int(n) for name, n in (p.split("=") for p in args.part)}
+    for name in sizes:
+        if args.resume and (args.out / f"montecarlo_{name}").is_dir():
+            parts[name] = [load(args.out / f"montecarlo_{name}")]
     while dt.datetime.now(dt.UTC) < deadline:
         todo = {n: s for n, s in sizes.items() if sum(p.runs for p in parts.get(n, [])) < args.runs}
         if not todo:
