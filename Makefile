@@ -83,9 +83,10 @@ notebooks: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python scripts/execute_notebooks.py $(NB)
 
 # code lines of auvlab/ per module (no docstrings, comments, blanks); make loc BASE=4781bc6 compares
+# (SCOPE=1: old modules -> their successors, one number for the code that existed at BASE)
 .PHONY: loc
 loc:
-	$(PY) scripts/count_loc.py auvlab $(if $(BASE),--base $(BASE))
+	$(PY) scripts/count_loc.py auvlab $(if $(BASE),--base $(BASE)) $(if $(SCOPE),--scope)
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -e ".[dev,bench]" $(PIN)
