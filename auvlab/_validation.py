@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import numbers
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .exceptions import ConfigurationError, DimensionError, NonFiniteError, UnitError
 
@@ -20,6 +21,7 @@ __all__ = [
     "as_array",
     "as_matrix",
     "as_vector",
+    "bound_vector",
     "check_choice",
     "check_finite_result",
     "check_horizons",
@@ -32,7 +34,8 @@ __all__ = [
     "check_real",
     "check_work_size",
     "plain_system",
-    "psd_weight",
+    "weight_array",
+    "weight_matrix",
 ]
 
 MAX_WORK_BYTES = 2 * 1024**3
@@ -371,28 +374,89 @@ def check_work_size(
         )
 
 
-def psd_weight(value: object, name: str, n: int) -> np.ndarray:
-    """Return a weight as a symmetric positive semi-definite (n, n) matrix.
+def weight_array(value: ArrayLike | Mapping[str, float] | None, name: str) -> np.ndarray:
+    """``value`` as a float array, or a clear error for None, a dict, text or complex."""
+    if value is None:
+        raise ConfigurationError(
+            f"{name}: expected weights (a vector of diagonal weights or a matrix), got None"
+        )
+    if isinstance(value, Mapping):
+        raise ConfigurationError(
+            f"{name}: expected a vector or matrix of weights, got a dict (weights by name are "
+            "for MPCController, whose states and inputs have names)"
+        )
+    return as_array(value, name, finite=False)
 
-    ``value`` is a diagonal (n,) or a full (n, n) matrix (symmetrized); a diagonal weight is
-    checked entry by entry, a full one by its smallest eigenvalue.
 
-    Examples
-    --------
-    >>> psd_weight([1.0, 0.0], "Q", 2)
-    array([[1., 0.],
-           [0., 0.]])
+def weight_matrix(value: ArrayLike, name: str, size: int) -> np.ndarray:
+    """A (size, size) symmetric positive semidefinite weight from a vector or a matrix.
+
+    Parameters
+    ----------
+    value : (size,) or (size, size) array_like
+        Diagonal weights, or a full symmetric matrix.
+    name : str
+        Argument name for error messages.
+    size : int
+        Expected dimension.
+
+    Returns
+    -------
+    (size, size) ndarray
+
+    Raises
+    ------
+    ConfigurationError
+        A negative diagonal weight, an asymmetric matrix or a negative eigenvalue.
+    DimensionError
+        Wrong shape.
     """
-    arr = np.asarray(value, dtype=float)
-    M = np.diag(as_vector(arr, name, n)) if arr.ndim == 1 else as_matrix(arr, name, (n, n))
-    M = 0.5 * (M + M.T)
-    if not np.any(M - np.diag(np.diag(M))):  # diagonal: PSD iff no negative entry
-        if np.any(np.diag(M) < 0):
-            raise ConfigurationError(f"{name}: expected a positive semi-definite weight")
-        return M
-    if np.linalg.eigvalsh(M).min() < -1e-12 * max(1.0, float(np.abs(M).max())):
-        raise ConfigurationError(f"{name}: expected a positive semi-definite weight")
-    return M
+    arr = weight_array(value, name)
+    if arr.ndim <= 1:
+        w = as_vector(value, name, size)
+        if np.any(w < 0):
+            i = int(np.flatnonzero(w < 0)[0])
+            raise ConfigurationError(
+                f"{name}: expected non-negative weights (PSD), got {w[i]:g} at index {i}"
+            )
+        return np.diag(w)
+    mat = as_matrix(value, name, (size, size))
+    if not np.allclose(mat, mat.T, rtol=1e-10, atol=1e-12 * max(1.0, np.abs(mat).max())):
+        raise ConfigurationError(f"{name}: expected a symmetric matrix, got an asymmetric one")
+    mat = 0.5 * (mat + mat.T)
+    diagonal = not np.any(mat - np.diag(np.diag(mat)))  # then PSD iff no negative entry
+    lam = float(np.diag(mat).min() if diagonal else np.linalg.eigvalsh(mat).min()) if size else 0.0
+    if lam < -1e-10 * max(1.0, np.abs(mat).max()):
+        raise ConfigurationError(
+            f"{name}: expected a positive semidefinite matrix, got smallest eigenvalue {lam:.3g}"
+        )
+    return mat
+
+
+def bound_vector(
+    value: ArrayLike | None, name: str, size: int | None, default: float | None = None
+) -> np.ndarray:
+    """A bound vector, ±inf allowed (no NaN): None -> ``default`` everywhere, a scalar broadcast.
+
+    With ``size=None`` any length is accepted (a scalar is one entry).
+
+    Raises
+    ------
+    ConfigurationError
+        A NaN entry.
+    DimensionError
+        Wrong length (or ``None`` without a default).
+    """
+    if value is None and default is not None and size is not None:
+        return np.full(size, default)
+    arr = value
+    if value is not None and size is not None and np.ndim(value) == 0:
+        arr = np.full(size, float(as_array(value, name, finite=False)))
+    vec = as_vector(arr, name, size, finite=False)
+    if np.any(np.isnan(vec)):
+        i = int(np.flatnonzero(np.isnan(vec))[0])
+        raise ConfigurationError(f"{name}: expected numbers or ±inf, got NaN at index {i}")
+    return vec
 
 
 def plain_system(

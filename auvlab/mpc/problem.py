@@ -39,14 +39,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validation import (
-    as_array,
-    as_matrix,
     as_vector,
+    bound_vector,
     check_choice,
     check_horizons,
+    check_indices,
     check_positive,
     check_radians,
     check_work_size,
+    weight_array,
+    weight_matrix,
 )
 from ..exceptions import ConfigurationError, InfeasibleError, NonFiniteError
 
@@ -287,91 +289,7 @@ def state_indices(state_index: Sequence[int], nx: int) -> NDArray[np.intp]:
                 f"state_index: expected integer indices in [0, {nx}), got {i!r} (LinearMPC "
                 "numbers its states; bounds by name are MPCController's state_bounds)"
             )
-    idx = np.asarray(state_index, dtype=int).reshape(-1)
-    if np.any((idx < 0) | (idx >= nx)) or np.unique(idx).size != idx.size:
-        raise ConfigurationError(
-            f"state_index: expected distinct indices in [0, {nx}), got {idx.tolist()}"
-        )
-    return idx
-
-
-def weight_array(value: ArrayLike | Mapping[str, float] | None, name: str) -> Array:
-    """``value`` as a float array, or a clear error for None, a dict, text or complex."""
-    if value is None:
-        raise ConfigurationError(
-            f"{name}: expected weights (a vector of diagonal weights or a matrix), got None"
-        )
-    if isinstance(value, Mapping):
-        raise ConfigurationError(
-            f"{name}: expected a vector or matrix of weights, got a dict (weights by name are "
-            "for MPCController, whose states and inputs have names)"
-        )
-    return as_array(value, name, finite=False)
-
-
-def weight_matrix(value: ArrayLike, name: str, size: int) -> Array:
-    """A (size, size) symmetric positive semidefinite weight from a vector or a matrix.
-
-    Parameters
-    ----------
-    value : (size,) or (size, size) array_like
-        Diagonal weights, or a full symmetric matrix.
-    name : str
-        Argument name for error messages.
-    size : int
-        Expected dimension.
-
-    Returns
-    -------
-    (size, size) ndarray
-
-    Raises
-    ------
-    ConfigurationError
-        A negative diagonal weight, an asymmetric matrix or a negative eigenvalue.
-    DimensionError
-        Wrong shape.
-    """
-    arr = weight_array(value, name)
-    if arr.ndim <= 1:
-        w = as_vector(value, name, size)
-        if np.any(w < 0):
-            i = int(np.flatnonzero(w < 0)[0])
-            raise ConfigurationError(
-                f"{name}: expected non-negative weights (PSD), got {w[i]:g} at index {i}"
-            )
-        return np.diag(w)
-    mat = as_matrix(value, name, (size, size))
-    if not np.allclose(mat, mat.T, rtol=1e-10, atol=1e-12 * max(1.0, np.abs(mat).max())):
-        raise ConfigurationError(f"{name}: expected a symmetric matrix, got an asymmetric one")
-    mat = 0.5 * (mat + mat.T)
-    lam = float(np.linalg.eigvalsh(mat).min()) if size else 0.0
-    if lam < -1e-10 * max(1.0, np.abs(mat).max()):
-        raise ConfigurationError(
-            f"{name}: expected a positive semidefinite matrix, got smallest eigenvalue {lam:.3g}"
-        )
-    return mat
-
-
-def bound_vector(value: ArrayLike | None, name: str, size: int, default: float) -> Array:
-    """A (size,) bound vector: None -> ``default`` everywhere, a scalar is broadcast, ±inf allowed.
-
-    Raises
-    ------
-    ConfigurationError
-        A NaN entry.
-    DimensionError
-        Wrong length.
-    """
-    if value is None:
-        return np.full(size, default)
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        arr = np.full(size, float(arr))
-    vec = as_vector(arr, name, size, finite=False)
-    if np.any(np.isnan(vec)):
-        raise ConfigurationError(f"{name}: expected numbers or ±inf, got NaN")
-    return vec
+    return check_indices(state_index, nx, "state_index")
 
 
 def check_order(lo: Array, hi: Array, lo_name: str, hi_name: str) -> None:

@@ -32,16 +32,17 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_matrix, as_vector, check_int, check_positive
-from ..exceptions import ConfigurationError, DimensionError, InfeasibleError
-from .problem import (
-    MPCProblem,
-    ProblemOptions,
-    check_order,
-    state_indices,
+from .._validation import (
+    as_matrix,
+    as_vector,
+    bound_vector,
+    check_int,
+    check_positive,
     weight_array,
     weight_matrix,
 )
+from ..exceptions import ConfigurationError, DimensionError, InfeasibleError
+from .problem import MPCProblem, ProblemOptions, check_order, state_indices
 
 if TYPE_CHECKING:
     from typing_extensions import Unpack
@@ -683,15 +684,6 @@ def _rate_box(du_min: np.ndarray, du_max: np.ndarray, Nc: int) -> tuple[np.ndarr
 # Table 2 as plain matrices
 
 
-def _bound(value: ArrayLike, name: str, size: int | None) -> np.ndarray:
-    """A bound vector with ±inf allowed (no NaN); a scalar is one entry."""
-    vec = as_vector(value, name, size, finite=False)
-    if np.any(np.isnan(vec)):
-        i = int(np.flatnonzero(np.isnan(vec))[0])
-        raise ConfigurationError(f"{name}: expected numbers or ±inf, got NaN at index {i}")
-    return vec
-
-
 def rate_bounds_per_step(
     rate_per_s: ArrayLike, dt: float, Nc: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -728,7 +720,7 @@ def rate_bounds_per_step(
     >>> ub.round(4).tolist()
     [10.0, 0.0175, 10.0, 0.0175]
     """
-    rate = _bound(rate_per_s, "rate_per_s", None)
+    rate = bound_vector(rate_per_s, "rate_per_s", None)
     if np.any(rate < 0):
         i = int(np.flatnonzero(rate < 0)[0])
         raise ConfigurationError(
@@ -784,8 +776,8 @@ def input_constraints(
     """
     up = as_vector(u_prev, "u_prev")
     nu = up.size
-    lo = _bound(u_min, "u_min", nu)
-    hi = _bound(u_max, "u_max", nu)
+    lo = bound_vector(u_min, "u_min", nu)
+    hi = bound_vector(u_max, "u_max", nu)
     check_order(lo, hi, "u_min", "u_max")
     Nc = check_int(Nc, "Nc", minimum=1)
     rows, G = _input_rows(lo, hi, Nc)
@@ -854,8 +846,8 @@ def state_constraints(
     Np = Xf.size // nx
     Sm = as_matrix(S, "S", (Np * nx, None))
     idx = state_indices(state_index, nx)
-    lo = _bound(x_min, "x_min", idx.size)
-    hi = _bound(x_max, "x_max", idx.size)
+    lo = bound_vector(x_min, "x_min", idx.size)
+    hi = bound_vector(x_max, "x_max", idx.size)
     check_order(lo, hi, "x_min", "x_max")
     rows = _state_rows(Np, nx, idx, lo, hi)
     return rows.lhs(Sm), rows.rhs(Xf)

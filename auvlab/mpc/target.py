@@ -46,7 +46,7 @@ from .._validation import (
     check_indices,
     check_int,
     check_positive,
-    psd_weight,
+    weight_matrix,
 )
 from ..conventions import INPUTS, N_INPUTS, N_STATES, StateIdx
 from ..dynamics import state_derivative
@@ -107,8 +107,8 @@ def steady_state_target(
     u_max: ArrayLike | None = None,
     x_ref: ArrayLike | None = None,
     W: ArrayLike | None = None,
-    u_ref: object | None = None,
-    R_s: object | None = None,
+    u_ref: ArrayLike | None = None,
+    R_s: ArrayLike | None = None,
     relax_weight: float = 1e8,
     strict: bool = False,
 ) -> SteadyStateTarget:
@@ -176,9 +176,9 @@ def steady_state_target(
         xr[t_idx] = r
     else:
         xr = as_vector(x_ref, "x_ref", nx)
-    Wm = np.eye(nx) if W is None else psd_weight(W, "W", nx)
+    Wm = np.eye(nx) if W is None else weight_matrix(W, "W", nx)
     ur = ul.copy() if u_ref is None else as_vector(u_ref, "u_ref", nu)
-    Rm = 1e-6 * np.eye(nu) if R_s is None else psd_weight(R_s, "R_s", nu)
+    Rm = 1e-6 * np.eye(nu) if R_s is None else weight_matrix(R_s, "R_s", nu)
     relax_weight = check_positive(relax_weight, "relax_weight")
     eps = 1e-9 * max(1.0, float(np.abs(Wm).max()))
     Wm = Wm + eps * np.eye(nx)

@@ -34,7 +34,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from .._validation import as_matrix, as_vector, check_indices, psd_weight
+from .._validation import as_matrix, as_vector, check_indices, weight_matrix
 from ..exceptions import ConfigurationError, SolverError
 
 __all__ = ["TerminalCost", "cost_relevant_states", "delta_u_terminal_cost", "terminal_cost_terms"]
@@ -137,8 +137,8 @@ def delta_u_terminal_cost(
     nx = Fm.shape[0]
     Gm = as_matrix(G, "G", (nx, None))
     nu = Gm.shape[1]
-    Qm = psd_weight(Q, "Q", nx)
-    Rm = psd_weight(R, "R", nu)
+    Qm = weight_matrix(Q, "Q", nx)
+    Rm = weight_matrix(R, "R", nu)
     if np.linalg.eigvalsh(Rm).min() <= 0:
         raise ConfigurationError("R: expected a positive definite move weight")
     sub = cost_relevant_states(Fm, Qm) if index is None else check_indices(index, nx, "index")
