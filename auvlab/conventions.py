@@ -53,6 +53,7 @@ __all__ = [
     "from_paper_order",
     "input_index",
     "input_vector",
+    "name_index",
     "name_indices",
     "state_index",
     "state_vector",
@@ -122,10 +123,17 @@ class InputIdx(IntEnum):
 _PAPER_PERM = np.array([STATES.index(s) for s in PAPER_STATE_ORDER])
 
 
-def _index(name: str, names: tuple[str, ...], what: str) -> int:
+def name_index(name: object, names: Sequence[str], what: str) -> int:
+    """Index of ``name`` in ``names``; a ConfigurationError naming ``what`` if it is not there.
+
+    Examples
+    --------
+    >>> name_index("theta", STATES, "state name")
+    4
+    """
     if isinstance(name, str) and name in names:
-        return names.index(name)
-    raise ConfigurationError(f"{what}: expected one of {list(names)}, got {name!r}")
+        return list(names).index(name)
+    raise ConfigurationError(f"{what}: unknown name {name!r}; expected one of {list(names)}")
 
 
 def name_indices(
@@ -156,14 +164,10 @@ def name_indices(
         ) from None
     if not chosen:
         raise ConfigurationError(f"{what}: expected at least one name, got an empty list")
-    for n in chosen:
-        if not isinstance(n, str) or n not in available:
-            raise ConfigurationError(
-                f"{what}: unknown name {n!r}; expected one of {list(available)}"
-            )
-    if len(set(chosen)) != len(chosen):
+    idx = tuple(name_index(n, available, what) for n in chosen)
+    if len(set(idx)) != len(idx):
         raise ConfigurationError(f"{what}: names must be distinct, got {chosen}")
-    return tuple(available.index(n) for n in chosen)
+    return idx
 
 
 def state_index(name: str) -> int:
@@ -174,7 +178,7 @@ def state_index(name: str) -> int:
     >>> state_index("theta")
     4
     """
-    return _index(name, STATES, "state name")
+    return name_index(name, STATES, "state name")
 
 
 def input_index(name: str) -> int:
@@ -185,15 +189,13 @@ def input_index(name: str) -> int:
     >>> input_index("n")
     4
     """
-    return _index(name, INPUTS, "input name")
+    return name_index(name, INPUTS, "input name")
 
 
 def _named_vector(names: tuple[str, ...], what: str, values: dict[str, float]) -> np.ndarray:
     vec = np.zeros(len(names))
     for key, val in values.items():
-        if key not in names:
-            raise ConfigurationError(f"{what}: unknown name {key!r}; expected one of {list(names)}")
-        vec[names.index(key)] = as_vector(val, f"{what}({key}=...)", 1)[0]
+        vec[name_index(key, names, what)] = as_vector(val, f"{what}({key}=...)", 1)[0]
     return vec
 
 

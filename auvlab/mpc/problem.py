@@ -50,6 +50,7 @@ from .._validation import (
     weight_array,
     weight_matrix,
 )
+from ..conventions import name_index
 from ..exceptions import ConfigurationError, InfeasibleError, NonFiniteError
 
 __all__ = [
@@ -318,16 +319,13 @@ def named_weights(
     if isinstance(value, Mapping):
         vec = np.zeros(len(names))
         for key, w in value.items():
-            if key not in names:
-                raise ConfigurationError(
-                    f"{what}: unknown name {key!r}; expected one of {list(names)}"
-                )
+            i = name_index(key, names, what)
             label = f"{what}[{key!r}]"
             if isinstance(w, (bool, np.bool_)) or not isinstance(w, numbers.Real):
                 raise ConfigurationError(f"{label}: expected a real weight, got {w!r}")
             if not np.isfinite(w):
                 raise NonFiniteError(f"{label}: expected a finite weight, got {w}")
-            vec[list(names).index(key)] = float(w)
+            vec[i] = float(w)
         return vec
     return value
 
@@ -406,8 +404,7 @@ def bounds_by_name(
     if not isinstance(spec, Mapping):
         raise ConfigurationError(f"{what}: expected a dict {{name: (lo, hi)}}, got {spec!r}")
     for key, val in spec.items():
-        if key not in names:
-            raise ConfigurationError(f"{what}: unknown name {key!r}; expected one of {list(names)}")
+        i = name_index(key, names, what)
         if not symmetric_scalar and np.ndim(val) == 0:  # type: ignore[arg-type]
             raise ConfigurationError(f"{what}[{key!r}]: expected a (lo, hi) pair, got {val!r}")
         label = f"{what}[{key!r}]"
@@ -426,6 +423,5 @@ def bounds_by_name(
             )
         if not symmetric_scalar and not a <= b:
             raise InfeasibleError(f"{label}: expected a pair (lo, hi) with lo <= hi, got {val!r}")
-        i = list(names).index(key)
         lo[i], hi[i] = a, b
     return lo, hi
