@@ -220,11 +220,7 @@ def check_positive(
     ``maximum`` (optional) is the largest value that makes physical sense; ``unit`` is appended
     to the numbers in the message.
     """
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ConfigurationError(f"{name}: expected a real number, got {value!r}")
-    value = float(value)
-    if not np.isfinite(value):
-        raise NonFiniteError(f"{name}: expected a finite number, got {value}")
+    value = check_real(value, name)
     if value < 0 or (value == 0 and not allow_zero):
         rel = ">= 0" if allow_zero else "> 0"
         raise ConfigurationError(f"{name}: expected a number {rel}, got {value}")

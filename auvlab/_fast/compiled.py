@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..dynamics import kinematics_rates
+from ..dynamics import kinematics_rates, state_derivative_batch
 from ..vehicles.npsauv import NPSAUV, crossflow_forces, forces, propeller_terms, strips
 
 __all__ = [
@@ -52,20 +52,18 @@ def f_batch(vehicle: NPSAUV, fast: Compiled | None, X: np.ndarray, U: np.ndarray
     is an ``einsum``: a few µs slower than ``@`` but it sums each column in the same order for
     every batch width, so a column agrees with :func:`f_one` more closely than through BLAS.
     """
+    if fast is None:
+        return state_derivative_batch(X, U, vehicle)
     X = np.asarray(X, dtype=float)
     U = np.asarray(U, dtype=float)
     if X.shape[1:] != U.shape[1:]:
         shape = np.broadcast_shapes(X.shape[1:], U.shape[1:])
         X, U = np.broadcast_to(X, (X.shape[0], *shape)), np.broadcast_to(U, (U.shape[0], *shape))
-    eta_dot = kinematics_rates(X[:6], X[6:])
-    if fast is None:
-        nu_dot = vehicle.inverse_mass_matrix @ forces(vehicle, X, U)
-    else:
-        ct, st = np.cos(X[4]), np.sin(X[4])
-        S = signals(vehicle, X, U, st, ct * np.sin(X[3]), ct * np.cos(X[3]))
-        nu_dot = np.einsum("ij,j...->i...", fast.coef, S[MONO_I] * S[MONO_J] * S[MONO_K])
-        nu_dot += fast.Minv @ crossflow_forces(vehicle, X[6:])
-    return np.concatenate((eta_dot, nu_dot))
+    ct, st = np.cos(X[4]), np.sin(X[4])
+    S = signals(vehicle, X, U, st, ct * np.sin(X[3]), ct * np.cos(X[3]))
+    nu_dot = np.einsum("ij,j...->i...", fast.coef, S[MONO_I] * S[MONO_J] * S[MONO_K])
+    nu_dot += fast.Minv @ crossflow_forces(vehicle, X[6:])
+    return np.concatenate((kinematics_rates(X[:6], X[6:]), nu_dot))
 
 
 # Signals S (rows) and the monomials built from them; "one" pads products of fewer than three
