@@ -36,6 +36,7 @@ __all__ = [
     "plain_system",
     "weight_array",
     "weight_matrix",
+    "weight_size",
 ]
 
 MAX_WORK_BYTES = 2 * 1024**3
@@ -382,6 +383,12 @@ def weight_array(value: ArrayLike | Mapping[str, float] | None, name: str) -> np
             "for MPCController, whose states and inputs have names)"
         )
     return as_array(value, name, finite=False)
+
+
+def weight_size(value: ArrayLike | Mapping[str, float] | None, name: str) -> int:
+    """The dimension of a weight (a vector or a square matrix; a scalar is 1), checked as such."""
+    arr = weight_array(value, name)
+    return int(arr.shape[0]) if arr.ndim >= 1 else 1
 
 
 def weight_matrix(value: ArrayLike, name: str, size: int) -> np.ndarray:

@@ -49,6 +49,7 @@ from .._validation import (
     check_work_size,
     weight_array,
     weight_matrix,
+    weight_size,
 )
 from ..conventions import name_index
 from ..exceptions import ConfigurationError, InfeasibleError, NonFiniteError
@@ -208,10 +209,7 @@ class MPCProblem:
             raise ConfigurationError(f"P: expected 'Q', 'dare', 'lqr' or an array, got {P!r}")
         if not isinstance(soft, (bool, np.bool_)):
             raise ConfigurationError(f"soft: expected True or False, got {soft!r}")
-        q_arr = weight_array(Q, "Q")
-        r_arr = weight_array(R, "R")
-        nx = int(q_arr.shape[0]) if q_arr.ndim >= 1 else 1
-        nu = int(r_arr.shape[0]) if r_arr.ndim >= 1 else 1
+        nx, nu = weight_size(Q, "Q"), weight_size(R, "R")
         Qm = weight_matrix(Q, "Q", nx)
         Rm = weight_matrix(R, "R", nu)
         n_var = Nc * nu

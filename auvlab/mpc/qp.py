@@ -38,8 +38,8 @@ from .._validation import (
     bound_vector,
     check_int,
     check_positive,
-    weight_array,
     weight_matrix,
+    weight_size,
 )
 from ..exceptions import ConfigurationError, DimensionError, InfeasibleError
 from .problem import MPCProblem, ProblemOptions, check_order, state_indices
@@ -204,10 +204,7 @@ def build_condensed_qp(
     >>> QPSolver().solve(qp).z.round(6)   # wants ΔU = -0.5, rate limit 0.2 -> z = -1
     array([-1.])
     """
-    q_arr = weight_array(Q, "Q")
-    r_arr = weight_array(R, "R")
-    nx = int(q_arr.shape[0]) if q_arr.ndim >= 1 else 1
-    nu = int(r_arr.shape[0]) if r_arr.ndim >= 1 else 1
+    nx, nu = weight_size(Q, "Q"), weight_size(R, "R")
     Xf = as_vector(X_free, "X_free")
     S_arr = as_matrix(S, "S")
     if Xf.shape[0] % nx or S_arr.shape[1] % nu or Xf.shape[0] == 0 or S_arr.shape[1] == 0:
