@@ -14,7 +14,13 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .exceptions import ConfigurationError, DimensionError, NonFiniteError, UnitError
+from .exceptions import (
+    ConfigurationError,
+    DimensionError,
+    InfeasibleError,
+    NonFiniteError,
+    UnitError,
+)
 
 __all__ = [
     "MAX_WORK_BYTES",
@@ -27,6 +33,7 @@ __all__ = [
     "check_horizons",
     "check_indices",
     "check_int",
+    "check_order",
     "check_pitch",
     "check_plane_angles",
     "check_positive",
@@ -460,6 +467,17 @@ def bound_vector(
         i = int(np.flatnonzero(np.isnan(vec))[0])
         raise ConfigurationError(f"{name}: expected numbers or ±inf, got NaN at index {i}")
     return vec
+
+
+def check_order(lo: np.ndarray, hi: np.ndarray, lo_name: str, hi_name: str) -> None:
+    """Raise :class:`~auvlab.exceptions.InfeasibleError` if some ``lo[i] > hi[i]``."""
+    bad = np.flatnonzero(lo > hi)
+    if bad.size:
+        i = int(bad[0])
+        raise InfeasibleError(
+            f"{lo_name}/{hi_name}: expected {lo_name} <= {hi_name}, got {lo_name}[{i}] = "
+            f"{lo[i]:g} > {hi_name}[{i}] = {hi[i]:g}"
+        )
 
 
 def plain_system(

@@ -44,6 +44,7 @@ from .._validation import (
     check_choice,
     check_horizons,
     check_indices,
+    check_order,
     check_positive,
     check_radians,
     check_work_size,
@@ -289,17 +290,6 @@ def state_indices(state_index: Sequence[int], nx: int) -> NDArray[np.intp]:
                 "numbers its states; bounds by name are MPCController's state_bounds)"
             )
     return check_indices(state_index, nx, "state_index")
-
-
-def check_order(lo: Array, hi: Array, lo_name: str, hi_name: str) -> None:
-    """Raise :class:`~auvlab.exceptions.InfeasibleError` if some ``lo[i] > hi[i]``."""
-    bad = np.flatnonzero(lo > hi)
-    if bad.size:
-        i = int(bad[0])
-        raise InfeasibleError(
-            f"{lo_name}/{hi_name}: expected {lo_name} <= {hi_name}, got {lo_name}[{i}] = "
-            f"{lo[i]:g} > {hi_name}[{i}] = {hi[i]:g}"
-        )
 
 
 def named_weights(

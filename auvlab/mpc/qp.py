@@ -37,12 +37,13 @@ from .._validation import (
     as_vector,
     bound_vector,
     check_int,
+    check_order,
     check_positive,
     weight_matrix,
     weight_size,
 )
 from ..exceptions import ConfigurationError, DimensionError, InfeasibleError
-from .problem import MPCProblem, ProblemOptions, check_order, state_indices
+from .problem import MPCProblem, ProblemOptions, state_indices
 
 if TYPE_CHECKING:
     from typing_extensions import Unpack

@@ -43,8 +43,10 @@ from numpy.typing import ArrayLike
 from .._validation import (
     as_matrix,
     as_vector,
+    bound_vector,
     check_indices,
     check_int,
+    check_order,
     check_positive,
     weight_matrix,
 )
@@ -166,11 +168,9 @@ def steady_state_target(
     t_idx = check_indices(tracked, nx, "tracked")
     r = as_vector(reference, "reference", t_idx.size)
     s_idx = np.arange(nx) if steady is None else check_indices(steady, nx, "steady")
-    lo = np.full(nu, -np.inf) if u_min is None else as_vector(u_min, "u_min", nu, finite=False)
-    hi = np.full(nu, np.inf) if u_max is None else as_vector(u_max, "u_max", nu, finite=False)
-    if np.any(lo > hi):
-        i = int(np.flatnonzero(lo > hi)[0])
-        raise InfeasibleError(f"u_min, u_max: u_min[{i}] = {lo[i]:g} > u_max[{i}] = {hi[i]:g}")
+    lo = bound_vector(u_min, "u_min", nu, -np.inf)
+    hi = bound_vector(u_max, "u_max", nu, np.inf)
+    check_order(lo, hi, "u_min", "u_max")
     if x_ref is None:
         xr = xl.copy()
         xr[t_idx] = r
