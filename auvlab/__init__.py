@@ -14,7 +14,7 @@ from importlib import import_module as _import_module
 from importlib.util import spec_from_loader as _spec_from_loader
 from typing import TYPE_CHECKING, Any
 
-from . import discretization, exceptions, jacobians, linearization, paper
+from . import discretization, exceptions, linearization, paper
 from ._version import __version__
 from .conventions import (
     INPUT_UNITS,
@@ -48,9 +48,8 @@ from .exceptions import (
     SolverError,
     UnitError,
 )
-from .jacobians import jacobian
 from .kinematics import euler_rate_matrix, kinematics_jacobian, rotation_zyx, skew, wrap_to_pi
-from .linearization import AffineModel, linearize
+from .linearization import AffineModel, jacobian, linearize
 from .model import auv_nlsys, trim
 from .mpc import (
     CondensedQP,
@@ -106,8 +105,9 @@ if TYPE_CHECKING:
 # on first import as modules re-exporting their new home's names (a DeprecationWarning where no
 # course material imports them any more).
 for _old, _new in (("linearize", linearization), ("discretize", discretization),
-                   ("jacobian", jacobians)):  # fmt: skip
+                   ("jacobian", linearization), ("jacobians", linearization)):  # fmt: skip
     _sys.modules.setdefault(f"{__name__}.{_old}", _new)
+    globals().setdefault(_old, _new)  # auvlab.jacobians, a module attribute (the rest: functions)
 _MOVED = {
     "qp": "mpc",
     "qp_solver": "mpc.solvers",

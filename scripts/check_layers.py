@@ -34,7 +34,7 @@ LAYERS: list[list[str]] = [
     ["vehicles"],
     ["dynamics"],
     ["_fast"],
-    ["jacobians", "disturbances", "model", "linearization"],
+    ["disturbances", "model", "linearization"],
     ["discretization"],
     ["prediction", "estimation"],
     ["mpc"],

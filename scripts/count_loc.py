@@ -117,7 +117,7 @@ SUCCESSORS: dict[str, tuple[str, str]] = {
     "ocean current": ("disturbances.py", "disturbances.py _fast/current.py"),
     "Jacobian and linearization": (
         "jacobian.py linearize.py",
-        "jacobians.py linearization.py _fast/jacobian.py",
+        "linearization.py _fast/jacobian.py",
     ),
     "model": ("model.py", "model.py"),
     "discretization": ("discretize.py", "discretization.py"),

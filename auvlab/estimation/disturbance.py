@@ -64,7 +64,7 @@ from ..conventions import INPUTS, N_INPUTS, N_STATES, STATES
 from ..discretization import discretize
 from ..dynamics import check_vehicle, state_derivative
 from ..exceptions import ConfigurationError
-from ..jacobians import jacobian
+from ..linearization import jacobian
 from ..vehicles.npsauv import NPSAUV
 from .ekf import ExtendedKalmanFilter
 from .sensors import SensorModel

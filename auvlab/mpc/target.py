@@ -53,7 +53,7 @@ from .._validation import (
 from ..conventions import INPUTS, N_INPUTS, N_STATES, StateIdx
 from ..dynamics import state_derivative
 from ..exceptions import InfeasibleError, SolverError
-from ..jacobians import jacobian
+from ..linearization import jacobian
 from ..model import trim
 from ..vehicles.npsauv import NPSAUV
 
