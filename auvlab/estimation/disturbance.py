@@ -60,7 +60,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import as_matrix, as_vector, check_positive
-from ..conventions import INPUTS, N_INPUTS, N_STATES, STATES
+from ..conventions import INPUTS, N_INPUTS, N_STATES, STATES, name_indices
 from ..discretization import discretize
 from ..dynamics import check_vehicle, state_derivative
 from ..exceptions import ConfigurationError
@@ -128,19 +128,8 @@ class DisturbanceModel:
         inputs: Sequence[str] = ("n", "delta_s"),
     ) -> None:
         self.vehicle = check_vehicle(vehicle)
-        rows = tuple(rows)
-        for r in rows:
-            if r not in _NU_ROWS:
-                raise ConfigurationError(
-                    f"rows: expected velocity states from {list(_NU_ROWS)}, got {r!r}"
-                )
-        if len(set(rows)) != len(rows):
-            raise ConfigurationError(f"rows: names must be distinct, got {list(rows)}")
-        for name in inputs:
-            if name not in INPUTS:
-                raise ConfigurationError(f"inputs: unknown name {name!r}; expected {list(INPUTS)}")
-        self.rows = rows
-        self.inputs = tuple(inputs)
+        self.rows = rows = tuple(_NU_ROWS[i] for i in name_indices(rows, _NU_ROWS, "rows"))
+        self.inputs = tuple(INPUTS[i] for i in name_indices(inputs, INPUTS, "inputs"))
         self.nd = len(rows)
         self.n = N_STATES + self.nd
         self.E = np.zeros((N_STATES, self.nd))
