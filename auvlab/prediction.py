@@ -12,7 +12,8 @@ Two equivalent ways to predict over a horizon of Np samples with Nc ≤ Np input
   affine term h of a linearization away from equilibrium — states directly:
   ``X = Sx x_0 + Su u_{−1} + Sdu ΔU + c`` (:func:`state_prediction`).
 
-All matrices are built by block recursion (one matrix product per step), never by matrix powers.
+All matrices are built by block recursion (the powers F^l by doubling, one matrix product per
+doubling), never by separate matrix powers.
 The function examples reproduce Wang's Example 1.2 (A = 0.8, B = 0.1, C = 1, Np = 10, Nc = 4).
 """
 
@@ -38,6 +39,7 @@ from .exceptions import ConfigurationError, DimensionError, SingularityError
 __all__ = [
     "StatePrediction",
     "augment_delta_u",
+    "move_prediction",
     "prediction_matrices",
     "receding_horizon_gains",
     "state_prediction",
@@ -271,23 +273,84 @@ def _move_index(Np: int, Nc: int, nx: int, nu: int) -> np.ndarray:
     return idx
 
 
+def _power_blocks(F: np.ndarray, B: np.ndarray, N: int) -> np.ndarray:
+    """(N, nx, k): F^l B for l = 0 … N−1, by doubling: [F^n B … F^{2n−1} B] = F^n [B … F^{n−1} B].
+
+    One matrix product per doubling (and one squaring F^n → F^2n), log2 N of each, instead of
+    N small products; equal to the step-by-step recursion to round-off (tested to 1e-12).
+    """
+    nx, k = B.shape
+    Y = np.empty((nx, N, k))
+    Y[:, 0] = B
+    n, Fn = 1, F
+    while n < N:
+        m = min(n, N - n)
+        Y[:, n : n + m] = (Fn @ Y[:, :m].reshape(nx, m * k)).reshape(nx, m, k)
+        n += m
+        if n < N:
+            Fn = Fn @ Fn
+    return Y.transpose(1, 0, 2)
+
+
+def _gather(Su: np.ndarray, Np: int, Nc: int) -> np.ndarray:
+    """Sdu (Np·nx, Nc·nu) from the blocks Su (Np, nx, nu): block (i, j) is Su[i − j], or 0."""
+    _, nx, nu = Su.shape
+    ext = np.empty(Np * nx * nu + 1)
+    ext[:-1].reshape(Np, nx, nu)[...] = Su
+    ext[-1] = 0.0
+    return ext[_move_index(Np, Nc, nx, nu)]
+
+
 def _state_prediction(
     Fm: np.ndarray, Gm: np.ndarray, Np: int, Nc: int, hv: np.ndarray
 ) -> StatePrediction:
     """:func:`state_prediction` on validated float arrays and horizons (no checks)."""
     nx, nu = Gm.shape
-    powers = np.empty((Np + 1, nx, nx))  # F^0 .. F^Np, one product per step
-    powers[0] = np.eye(nx)
-    for i in range(Np):
-        np.matmul(Fm, powers[i], out=powers[i + 1])
-    Sx = powers[1:].reshape(Np * nx, nx)
-    Sh = np.cumsum(powers[:Np], axis=0).reshape(Np * nx, nx)  # Σ_{l<i} F^l, summed in order
-    Su = Sh @ Gm  # blocks Σ_{l<i} F^l G
-    ext = np.empty(Np * nx * nu + 1)
-    ext[:-1] = Su.ravel()
-    ext[-1] = 0.0
-    Sdu = ext[_move_index(Np, Nc, nx, nu)]
-    return StatePrediction(Sx, Su, Sdu, Sh, Sh @ hv, Np, Nc, nx, nu)
+    B = np.concatenate([np.eye(nx), Gm, hv[:, None]], axis=1)
+    Y = _power_blocks(Fm, B, Np + 1)  # F^l [I, G, h], l = 0 … Np
+    cum = np.cumsum(Y[:Np], axis=0)  # Σ_{l<i} F^l [I, G, h], summed in order
+    Sx = Y[1:, :, :nx].reshape(Np * nx, nx)
+    Sh = cum[:, :, :nx].reshape(Np * nx, nx)
+    Su = cum[:, :, nx : nx + nu]
+    Sdu = _gather(Su, Np, Nc)
+    return StatePrediction(
+        Sx, Su.reshape(Np * nx, nu), Sdu, Sh, cum[:, :, -1].ravel(), Np, Nc, nx, nu
+    )
+
+
+def move_prediction(
+    F: np.ndarray, G: np.ndarray, h: np.ndarray, Np: int, Nc: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(Sdu, c)`` of :func:`state_prediction` for float arrays and checked horizons.
+
+    The controllers' per-sample path: only the two matrices the deviation prediction
+    ``X̃ = Sdu ΔU + c`` needs, from the powers F^l [G, h] by doubling (no Sx, no Sh), without
+    re-validating the arrays (a discretized model: (nx, nx), (nx, nu), (nx,)).
+
+    Raises
+    ------
+    NonFiniteError
+        F^i overflows over the horizon (as :func:`state_prediction`).
+
+    Examples
+    --------
+    >>> import numpy as np, auvlab as auv
+    >>> F, G, h = np.array([[1.0]]), np.array([[0.5]]), np.array([0.1])
+    >>> Sdu, c = move_prediction(F, G, h, 3, 2)
+    >>> p = auv.state_prediction(F, G, 3, 2, h)
+    >>> bool(np.allclose(Sdu, p.Sdu) and np.allclose(c, p.c))
+    True
+    """
+    nx, nu = G.shape
+    with np.errstate(over="ignore", invalid="ignore"):
+        cum = np.cumsum(_power_blocks(F, np.column_stack([G, h]), Np), axis=0)
+    if not np.isfinite(cum[-1]).all():
+        check_finite_result(
+            cum[-1],
+            "state_prediction (Sdu, c)",
+            f"F^i overflows over Np = {Np} steps: largest |F| entry {np.max(np.abs(F)):g}",
+        )
+    return _gather(cum[:, :, :nu], Np, Nc), cum[:, :, nu].ravel()
 
 
 def _check_F_Phi(F: ArrayLike, Phi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:

@@ -463,9 +463,9 @@ def test_exact_penalty_loop_qps_agree_with_daqp():
     log = closed_loop_qps("literal", 20, 45.0)
     assert sum(res.slack > 1e-6 for _, res in log) >= 10  # the hard regime is exercised
     assert sum(res.solver == "proxsuite" for _, res in log) >= 100  # most answers are ProxQP's
-    # and the polishing step is exercised (4 times here with one slack per output scaled by its
-    # bound; 10 or more with the former single slack in metres and radians)
-    assert sum(res.polished for _, res in log) >= 1
+    # ProxQP's duality-gap tolerance at a tenth of polish_gap leaves (almost) no answer to
+    # polish (4 were polished here at ProxSuite's default gap tolerance, 1e-4)
+    assert sum(res.polished for _, res in log) <= 1
     check_moves_against_daqp(log)
 
 

@@ -24,6 +24,7 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.linalg
 from numpy.typing import ArrayLike
 
 from .._fast import FastModel
@@ -39,7 +40,7 @@ from ..discretization import discretize
 from ..dynamics import check_vehicle
 from ..exceptions import ConfigurationError
 from ..kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
-from ..prediction import state_prediction
+from ..prediction import move_prediction, state_prediction
 from ..vehicles.npsauv import NPSAUV
 from .horizon import RecedingHorizon
 from .info import MPCConfig, StepInfo
@@ -464,6 +465,7 @@ class MPCController(_Controller):
         self.tracked = tuple(tracked)
         self.disturbance = np.zeros(N_STATES)
         """E d̂ (12,): acceleration biases added to the prediction's drift."""
+        self._van_loan = np.zeros((N_STATES + len(inputs) + 1,) * 2)  # [[A, B, d], [0, 0, 0]]
         self.tracker: SteadyStateTracker | None = None
         self.target: SteadyStateTarget | None = None
         if problem.terminal == "lqr":
@@ -587,10 +589,16 @@ class MPCController(_Controller):
         if self.disturbance.any():
             drift = drift + self.disturbance
         t1 = time.perf_counter()
-        disc = discretize(A, B, self.dt, drift)
+        # discretize(A, B, dt, drift) without re-validating: one expm of the Van Loan matrix
+        nx, M = N_STATES, self._van_loan
+        M[:nx, :nx], M[:nx, nx:-1], M[:nx, -1] = A, B, drift
+        E = scipy.linalg.expm(M * self.dt)
+        if not np.isfinite(E).all():
+            discretize(A, B, self.dt, drift)  # raises, naming dt and the largest |A|
+        F, G = E[:nx, :nx], E[:nx, nx:-1]
         t2 = time.perf_counter()
-        pred = state_prediction(disc.F, disc.G, self.Np, self.Nc, disc.h)
-        X_free = (pred.c.reshape(self.Np, N_STATES) + xv).reshape(-1)  # x_k + X̃, no tiling
+        Sdu, c = move_prediction(F, G, E[:nx, -1], self.Np, self.Nc)
+        X_free = (c.reshape(self.Np, N_STATES) + xv).reshape(-1)  # x_k + X̃, no tiling
         target = None
         if self.tracker is not None:
             self.target = self.tracker.update(self.x_ref, self.disturbance, up)
@@ -600,10 +608,10 @@ class MPCController(_Controller):
         # a time-invariant (F, G) over the horizon: S is block-Toeplitz
         u_sel, info = self.horizon.solve(
             X_free,
-            pred.Sdu,
+            Sdu,
             up[self.input_indices],
-            disc.F,
-            disc.G,
+            F,
+            G,
             timings,
             target=target,
             toeplitz=True,

@@ -88,7 +88,7 @@ def exact_penalty_check(
     slack_rows = np.arange(G.shape[0] - m_x, G.shape[0])
     active = np.flatnonzero(h - G @ z <= _ACTIVE)
     margin = 1.0
-    if np.isin(active, slack_rows).any():
+    if active.size and active[-1] >= slack_rows[0]:  # a soft row is active (sorted rows)
         lb_act = np.flatnonzero(z - qp.lb <= _ACTIVE / np.maximum(qp._unit, 1e-300))
         ub_act = np.flatnonzero(qp.ub - z <= _ACTIVE / np.maximum(qp._unit, 1e-300))
         n = z.size

@@ -116,6 +116,10 @@ class ProxQP:
         st.max_iter = opt.max_iter
         st.max_iter_in = opt.max_iter_in
         st.check_duality_gap = opt.check_duality_gap
+        # ProxSuite's default gap tolerance (1e-4) stopped a fifth of the paper's QPs above
+        # polish_gap (Np = 10), each then polished; at a tenth of polish_gap the median
+        # iterations are unchanged (Np = 10-80) and the polish is left to the rare answer.
+        st.eps_duality_gap_abs = max(0.1 * opt.polish_gap, opt.eps_abs)
         # Trap: at the default 1e-4, a feasible soft-bounded QP with a large exact
         # penalty was declared PRIMAL_INFEASIBLE (3 of 16 test problems).
         st.eps_primal_inf = opt.eps_infeasible
