@@ -341,7 +341,7 @@ def move_prediction(
     >>> bool(np.allclose(Sdu, p.Sdu) and np.allclose(c, p.c))
     True
     """
-    nx, nu = G.shape
+    nu = G.shape[1]
     with np.errstate(over="ignore", invalid="ignore"):
         cum = np.cumsum(_power_blocks(F, np.column_stack([G, h]), Np), axis=0)
     if not np.isfinite(cum[-1]).all():
