@@ -266,3 +266,37 @@ def test_singular_hessian_is_reported() -> None:
     F, Phi = auv.prediction_matrices(Ae, Be, Ce, 5, 2)
     with pytest.raises(SingularityError, match="r_w"):
         auv.unconstrained_delta_u(F, Phi, [0.0, 1.0], 1.0, 0.0)
+
+
+@pytest.mark.parametrize(("Np", "Nc"), [(1, 1), (7, 3), (160, 10)])
+def test_doubling_equals_the_step_by_step_recursion(Np: int, Nc: int) -> None:
+    """The powers F^l [I, G, h] are built by doubling (state_prediction, move_prediction); the
+    plain recursion P_{l+1} = F P_l on the AUV's discretized model gives the same Sx, Su, Sdu and
+    c to 1e-12 relative, at (160, 10) too."""
+    from auvlab.prediction import move_prediction
+
+    x0, u0 = auv.trim(speed=1.0, depth=10.0)
+    x0[auv.StateIdx.THETA] += 0.05  # away from trim: a non-zero drift h
+    dm = auv.discretize(auv.linearize(None, x0, u0, inputs=["n", "delta_s"]), dt=0.25)
+    F, G, h = dm.F, dm.G, dm.h
+    nx, nu = G.shape
+    P, Sx, Su, c = np.eye(nx), [], [], []
+    acc_G, acc_h = np.zeros((nx, nu)), np.zeros(nx)
+    for _ in range(Np):
+        acc_G, acc_h = acc_G + P @ G, acc_h + P @ h  # Σ_{l<i} F^l G, Σ_{l<i} F^l h
+        P = F @ P
+        Sx.append(P)
+        Su.append(acc_G)
+        c.append(acc_h)
+    Sdu = np.zeros((Np * nx, Nc * nu))
+    for i in range(Np):
+        for j in range(min(i + 1, Nc)):
+            Sdu[i * nx : (i + 1) * nx, j * nu : (j + 1) * nu] = Su[i - j]
+    pred = auv.state_prediction(F, G, Np, Nc, h)
+    fast = move_prediction(F, G, h, Np, Nc)
+    for got, want in [
+        (pred.Sx, np.vstack(Sx)), (pred.Su, np.vstack(Su)), (pred.Sdu, Sdu), (fast[0], Sdu),
+        (pred.c, np.concatenate(c)), (fast[1], np.concatenate(c)),
+    ]:  # fmt: skip
+        assert got.shape == want.shape
+        assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max()
