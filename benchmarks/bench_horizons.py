@@ -17,10 +17,17 @@ The lean floor is what a minimal hand-written step costs on the same data: the s
 Jacobian, one ``scipy.linalg.expm`` of the augmented matrix, a prediction by the powers F^i and
 one gather of the step-response blocks, the Hessian by one matrix product over the weighted rows,
 the constraint rows by the builder's precomputed index arrays, and the best QP solver called
-directly (ProxQP warm with auvlab's settings and DAQP, each timed; the floor takes the faster
-median). CVXPY + Clarabel gets the same condensed QP (auvlab's builder), as a DPP problem compiled
-once per horizon (the Hessian through its Cholesky factor as a parameter), Clarabel at tight
-tolerances; its step is the lean data time plus the Cholesky factor and ``problem.solve``.
+directly: two lean candidates, one with ProxQP warm at auvlab's settings (DAQP seeds a new
+workspace and answers a failure), one with DAQP; the floor takes the faster median. CVXPY +
+Clarabel gets the same condensed QP (the lean data), as a DPP problem compiled once per horizon
+(the Hessian through its Cholesky factor as a parameter), Clarabel at tight tolerances; its step
+is the lean data, the Cholesky factor and ``problem.solve``.
+
+Every candidate's whole step is timed as one call, wall clock and CPU time of the thread
+(:class:`Clock`); medians and ratios are of the CPU time. (An earlier version timed the lean
+floor as a sum of medians of its separately timed pieces: at a load of 13 on two cores a 2 ms
+step was preempted in most calls and a 0.5 ms piece in few, so auvlab's median carried ~10 ms of
+waiting that the floor's did not.)
 CVXPY is not one of auvlab's dependencies: without it, its columns are skipped with a message.
 
 Run alone: ``python benchmarks/bench_horizons.py [--quick]``.
@@ -214,21 +221,52 @@ def _first(qp: Any, z: np.ndarray) -> np.ndarray:
     return np.asarray(z[: qp.n_du][:2])  # the first move (2 inputs), scaled by the rate limit
 
 
+class Clock:
+    """Wall-clock and this thread's CPU time of each timed call, per candidate.
+
+    Every candidate is timed over one contiguous call (its whole step), never as a sum of
+    separately timed pieces: on a loaded machine a preemption lands in a 2 ms interval far more
+    often than in a 0.5 ms one, so medians of pieces hide the waits that the median of a whole
+    step includes. The CPU time (``time.thread_time``) excludes the waits altogether: the ratios
+    are taken from it, the largest steps from the wall clock.
+    """
+
+    def __init__(self, *names: str) -> None:
+        self.wall: dict[str, list[float]] = {k: [] for k in names}
+        self.cpu: dict[str, list[float]] = {k: [] for k in names}
+
+    def __call__(self, name: str, f: Any, *args: Any) -> Any:
+        t0, c0 = time.perf_counter(), time.thread_time()
+        out = f(*args)
+        self.cpu[name].append(time.thread_time() - c0)
+        self.wall[name].append(time.perf_counter() - t0)
+        return out
+
+
+def _lean_proxqp(lean: Lean, x: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """The lean step with ProxQP warm (DAQP seeds a new workspace, and answers a failure)."""
+    qp = lean.data(x, up)
+    seed = _daqp_dual(qp) if lean.ws is None else (None, None, None)
+    z, ok = lean.proxqp(qp, seed)
+    return z if ok else _daqp(qp)
+
+
+def _lean_daqp(lean: Lean, x: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """The lean step with DAQP (cold by nature): DAQP's answer."""
+    return _daqp(lean.data(x, up))
+
+
 def replay(Np: int, Nc: int, X: np.ndarray, U: np.ndarray, cp: Any) -> dict[str, Any]:
-    """The loop's states through auvlab, the lean floor and CVXPY, interleaved."""
+    """The loop's states through auvlab, the lean floor (ProxQP, DAQP) and CVXPY, interleaved."""
     from auvlab.paper import PaperScenario
 
     sc = PaperScenario()
     ctrl = sc.controller(Np, Nc)
-    lean = Lean(sc.controller(Np, Nc))
+    lean_p, lean_d = Lean(sc.controller(Np, Nc)), Lean(sc.controller(Np, Nc))
     cvx = None
-    t: dict[str, list[float]] = {k: [] for k in ("auvlab", "lean_data", "proxqp", "daqp", "cvx")}
+    clock = Clock("auvlab", "lean_proxqp", "lean_daqp", "cvx")
     err = {"lean": 0.0, "cvx": 0.0}
     routes: dict[str, int] = {}
-    z_lean = np.zeros(2)
-    z_c = np.zeros(2)
-    n = X.shape[1]
-    clock = time.perf_counter
     captured: list[Any] = []
     real = ctrl.solver.solve
 
@@ -237,43 +275,33 @@ def replay(Np: int, Nc: int, X: np.ndarray, U: np.ndarray, cp: Any) -> dict[str,
         captured.append((qp, res))
         return res
 
+    def cvx_step(x: np.ndarray, up: np.ndarray) -> np.ndarray:
+        return cvx.solve(lean_d.data(x, up))
+
     ctrl.solver.solve = capture
-    for k in range(n):
+    order = ["auvlab", "lean_proxqp", "lean_daqp", "cvx"]
+    for k in range(X.shape[1]):
         x, up = X[:, k], U[:, k]
-        order = ["auvlab", "lean", "cvx"]
-        r = k % 3
+        r = k % len(order)
         for who in order[r:] + order[:r]:
             if who == "auvlab":
-                t0 = clock()
-                _, info = ctrl.step(x, up)
-                t["auvlab"].append(clock() - t0)
+                _, info = clock("auvlab", ctrl.step, x, up)
                 routes[info.qp_route] = routes.get(info.qp_route, 0) + 1
-            elif who == "lean":
-                t0 = clock()
-                qp_l = lean.data(x, up)
-                t1 = clock()
-                sol = _daqp_dual(qp_l)
-                t2 = clock()
-                _, ok = lean.proxqp(qp_l, sol)
-                t3 = clock()
-                t["lean_data"].append(t1 - t0)
-                t["daqp"].append(t2 - t1)
-                t["proxqp"].append(t3 - t2 if ok else np.inf)
-                z_lean = sol[0]
+            elif who == "lean_proxqp":
+                clock(who, _lean_proxqp, lean_p, x, up)
+            elif who == "lean_daqp":
+                z_lean = clock(who, _lean_daqp, lean_d, x, up)
             elif cp is not None:
-                qp_c = lean.data(x, up)  # the same data (not timed twice: lean_data)
                 if cvx is None:
-                    cvx = Cvx(cp, qp_c)
-                t0 = clock()
-                z_c = cvx.solve(qp_c)
-                t["cvx"].append(clock() - t0)
+                    cvx = Cvx(cp, lean_d.data(x, up))  # compiled once, not timed
+                z_c = clock("cvx", cvx_step, x, up)
         qp_a, res_a = captured[-1]
         za = _first(qp_a, res_a.z)
         err["lean"] = max(err["lean"], float(np.max(np.abs(_first(qp_a, z_lean) - za))))
         if cp is not None:
             err["cvx"] = max(err["cvx"], float(np.max(np.abs(_first(qp_a, z_c) - za))))
     return {
-        "t": t,
+        "clock": clock,
         "err": err,
         "routes": routes,
         "cvx_compile_s": None if cvx is None else cvx.compile_s,
@@ -285,54 +313,48 @@ def cold(Np: int, X: np.ndarray, U: np.ndarray, cp: Any, n_states: int) -> dict[
     from auvlab.paper import PaperScenario
 
     sc = PaperScenario()
-    clock = time.perf_counter
+    wall = time.perf_counter
     out: dict[str, Any] = {}
     ctrl = sc.controller(Np)
-    t0 = clock()
+    t0 = wall()
     ctrl.step(X[:, 0], U[:, 0])
-    out["first"] = clock() - t0
+    out["first"] = wall() - t0
     mid = X.shape[1] // 2
     ctrl.step(X[:, mid - 1], U[:, mid - 1])
     ctrl.reset()
-    t0 = clock()
+    t0 = wall()
     ctrl.step(X[:, mid], U[:, mid])
-    out["after_reset"] = clock() - t0
+    out["after_reset"] = wall() - t0
     rng = np.random.default_rng(Np)
     ks = rng.choice(X.shape[1], size=min(n_states, X.shape[1]), replace=False)
     lean = Lean(sc.controller(Np))
     cvx = None
-    t: dict[str, list[float]] = {"auvlab": [], "lean": [], "cvx": []}
+    clock = Clock("auvlab", "lean", "cvx")
     err = {"lean": 0.0, "cvx": 0.0}
+
+    def cvx_step(x: np.ndarray, up: np.ndarray) -> np.ndarray:
+        return cvx.solve(lean.data(x, up))
+
+    order = ["auvlab", "lean", "cvx"]
     for i, k in enumerate(ks):
         x, up = X[:, k], U[:, k]
-        order = ["auvlab", "lean", "cvx"]
         r = i % 3
         for who in order[r:] + order[:r]:
             if who == "auvlab":
                 ctrl.reset()
-                t0 = clock()
-                _, info = ctrl.step(x, up)
-                t["auvlab"].append(clock() - t0)
+                _, info = clock("auvlab", ctrl.step, x, up)
                 du_a = info.planned_inputs[:, 0] - up[ctrl.input_indices]
             elif who == "lean":
-                t0 = clock()
-                qp_l = lean.data(x, up)
-                z_l = _daqp(qp_l)
-                t["lean"].append(clock() - t0)
+                z_l = clock("lean", _lean_daqp, lean, x, up)
             elif cp is not None:
-                t0 = clock()
-                qp_c = lean.data(x, up)
                 if cvx is None:
-                    cvx = Cvx(cp, qp_c)
-                    t0 = clock()
-                    qp_c = lean.data(x, up)
-                z_c = cvx.solve(qp_c)
-                t["cvx"].append(clock() - t0)
+                    cvx = Cvx(cp, lean.data(x, up))  # compiled once, not timed
+                z_c = clock("cvx", cvx_step, x, up)
         rate = lean.b.scale_u
         err["lean"] = max(err["lean"], float(np.max(np.abs(z_l[:2] - du_a / rate))))
         if cp is not None:
             err["cvx"] = max(err["cvx"], float(np.max(np.abs(z_c[:2] - du_a / rate))))
-    out.update(t=t, err=err)
+    out.update(clock=clock, err=err)
     return out
 
 
@@ -348,13 +370,13 @@ def run(quick: bool = False) -> list[C.Section]:
         print(f"[bench] horizons: Np = {Np}, Nc = {Nc}", flush=True)
         X, U = _loop_states(Np, Nc, t_final)
         r = replay(Np, Nc, X, U, cp)
-        t = r["t"]
-        auv = C.median(t["auvlab"])
-        qp_floor = min(C.median(t["proxqp"]), C.median(t["daqp"]))
-        floor = C.median(t["lean_data"]) + qp_floor
-        cvx = C.median(t["cvx"]) + C.median(t["lean_data"]) if t["cvx"] else float("nan")
+        w, t = r["clock"].wall, r["clock"].cpu  # wall clock, CPU time
+        m = {k: C.median(v) for k, v in t.items()}
+        auv, floor = m["auvlab"], min(m["lean_proxqp"], m["lean_daqp"])
+        floor_w = min(C.median(w["lean_proxqp"]), C.median(w["lean_daqp"]))
+        cvx = m["cvx"] if t["cvx"] else float("nan")
         share = r["routes"].get("proxsuite", 0) / max(1, sum(r["routes"].values()))
-        mx = max(t["auvlab"])
+        mx = max(w["auvlab"])
         worst_step = max(worst_step, mx)
         worst_ratio = max(worst_ratio, auv / floor)
         worst_share = min(worst_share, share)
@@ -362,43 +384,43 @@ def run(quick: bool = False) -> list[C.Section]:
             worst_cvx = min(worst_cvx, cvx / auv)
         rows.append(
             [
-                f"{Np}/{Nc}", C.fmt_ms(auv), C.fmt_ms(mx), C.fmt_ms(t["auvlab"][0]),
-                C.fmt_ms(floor), f"{auv / floor:.2f}",
-                C.fmt_ms(C.median(t["proxqp"])), C.fmt_ms(C.median(t["daqp"])),
-                C.fmt_ms(cvx), f"{cvx / auv:.1f}" if t["cvx"] else "—",
+                f"{Np}/{Nc}", C.fmt_ms(auv), C.fmt_ms(C.median(w["auvlab"])), C.fmt_ms(mx),
+                C.fmt_ms(w["auvlab"][0]), C.fmt_ms(floor), f"{auv / floor:.2f}",
+                f"{C.median(w['auvlab']) / floor_w:.2f}", C.fmt_ms(m["lean_proxqp"]),
+                C.fmt_ms(m["lean_daqp"]), C.fmt_ms(cvx),
+                f"{cvx / auv:.1f}" if t["cvx"] else "—",
                 f"{100 * share:.1f} % ({r['routes']})", C.fmt_err(r["err"]["lean"]),
                 C.fmt_err(r["err"]["cvx"]) if t["cvx"] else "—",
             ]
         )  # fmt: skip
         data[f"{Np}/{Nc}"] = {
-            "auvlab_median_s": auv, "auvlab_max_s": mx, "auvlab_first_s": t["auvlab"][0],
-            "floor_median_s": floor, "cvx_median_s": cvx, "routes": r["routes"],
+            "auvlab_median_cpu_s": auv, "auvlab_median_wall_s": C.median(w["auvlab"]),
+            "auvlab_max_s": mx, "auvlab_first_s": w["auvlab"][0], "floor_median_cpu_s": floor,
+            "floor_median_wall_s": floor_w, "cvx_median_cpu_s": cvx, "routes": r["routes"],
             "max_first_move_err": r["err"], "cvx_compile_s": r["cvx_compile_s"],
             "steps": len(t["auvlab"]),
         }  # fmt: skip
         if Nc == Np:
             c = cold(Np, X, U, cp, 8 if quick else 20)
-            ct = c["t"]
+            cw, ct = c["clock"].wall, c["clock"].cpu
             ca, cl = C.median(ct["auvlab"]), C.median(ct["lean"])
             cc = C.median(ct["cvx"]) if ct["cvx"] else float("nan")
-            worst_step = max(worst_step, c["first"], c["after_reset"])
+            worst_step = max(worst_step, c["first"], c["after_reset"], max(cw["auvlab"]))
             cold_rows.append(
                 [
                     Np, C.fmt_ms(c["first"]), C.fmt_ms(c["after_reset"]), C.fmt_ms(ca),
-                    C.fmt_ms(max(ct["auvlab"])), C.fmt_ms(cl), f"{ca / cl:.2f}", C.fmt_ms(cc),
+                    C.fmt_ms(max(cw["auvlab"])), C.fmt_ms(cl), f"{ca / cl:.2f}", C.fmt_ms(cc),
                     f"{cc / ca:.1f}" if ct["cvx"] else "—", C.fmt_err(c["err"]["lean"]),
                     C.fmt_err(c["err"]["cvx"]) if ct["cvx"] else "—",
                 ]
             )  # fmt: skip
             data[f"cold {Np}"] = {
                 "first_s": c["first"], "after_reset_s": c["after_reset"],
-                "independent_median_s": ca,
-                "independent_max_s": max(ct["auvlab"]), "lean_median_s": cl, "cvx_median_s": cc,
-                "max_first_move_err": c["err"],
+                "independent_median_cpu_s": ca, "independent_max_s": max(cw["auvlab"]),
+                "lean_median_cpu_s": cl, "cvx_median_cpu_s": cc, "max_first_move_err": c["err"],
             }  # fmt: skip
             if ct["cvx"]:
                 worst_cvx = min(worst_cvx, cc / ca)
-            worst_step = max(worst_step, max(ct["auvlab"]))
     note = (
         ""
         if cp is not None
@@ -407,21 +429,26 @@ def run(quick: bool = False) -> list[C.Section]:
     body = (
         f"The paper's loop ({t_final:g} s per horizon), replayed through each candidate, "
         "interleaved in rotating order (see the module docstring of "
-        "`benchmarks/bench_horizons.py` for what each candidate does). Times per controller "
-        "step; *first* is the replay's first step (cold: no previous result); *floor* = lean "
-        "data + the faster of ProxQP direct and DAQP direct (medians); errors are the largest "
-        "difference of the first move from auvlab's, in units of the rate limit. "
-        "*routes*: which route of auvlab's solver answered the QPs.\n\n"
+        "`benchmarks/bench_horizons.py` for what each candidate does). Each candidate's whole "
+        "step is timed as one call (wall clock and CPU time of the thread); medians and "
+        "ratios are of the CPU time (a loaded machine's waits are not the step's), *max* and "
+        "*first* (the replay's first step, cold: no previous result) are wall-clock. *floor* "
+        "= the faster median of the lean step with ProxQP warm and with DAQP; *wall ratio* "
+        "is the same ratio of wall-clock medians; errors are the largest difference of the "
+        "first move from auvlab's, in units of the rate limit. *routes*: which route of "
+        "auvlab's solver answered the QPs.\n\n"
         + C.table(
             [
                 "Np/Nc",
-                "auvlab median [ms]",
-                "auvlab max",
-                "auvlab first",
+                "auvlab median CPU [ms]",
+                "wall",
+                "max (wall)",
+                "first (wall)",
                 "lean floor",
                 "auvlab / floor",
-                "ProxQP direct",
-                "DAQP direct",
+                "wall ratio",
+                "lean + ProxQP",
+                "lean + DAQP",
                 "CVXPY+Clarabel",
                 "CVXPY / auvlab",
                 "ProxSuite share (routes)",
@@ -431,16 +458,17 @@ def run(quick: bool = False) -> list[C.Section]:
             rows,
         )
         + "\n\n### Cold start\n\nNo warm start: *first* step of a fresh controller, the step "
-        "right *after reset()* (mid-run), and steps at independent states of the loop in random "
-        "order, each after a `reset()` (auvlab), against the lean data + DAQP (cold by nature) "
-        "and CVXPY + Clarabel.\n\n"
+        "right *after reset()* (mid-run) (wall clock), and steps at independent states of the "
+        "loop in random order, each after a `reset()` (auvlab; medians of CPU time, the max "
+        "wall-clock), against the lean step with DAQP (cold by nature) and CVXPY + "
+        "Clarabel.\n\n"
         + C.table(
             [
                 "Np",
                 "first step [ms]",
                 "after reset",
-                "independent median",
-                "independent max",
+                "independent median CPU",
+                "independent max (wall)",
                 "lean + DAQP",
                 "auvlab / lean",
                 "CVXPY+Clarabel",
