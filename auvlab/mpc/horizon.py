@@ -33,7 +33,12 @@ from .penalty import exact_penalty_check
 from .problem import MPCProblem
 from .qp import CondensedQP, CondensedQPBuilder
 from .solvers import QPResult, QPSolver
-from .terminal import TerminalCost, delta_u_terminal_cost, terminal_cost_terms
+from .terminal import (
+    TerminalCost,
+    cost_relevant_states,
+    delta_u_terminal_cost,
+    terminal_cost_terms,
+)
 
 __all__ = ["MOVE_TOL", "RecedingHorizon", "default_solver"]
 
@@ -82,24 +87,6 @@ def _failed(status: str, n_du: int, solver: str) -> QPResult:
         slack=float("nan"),
         solver=str(solver),
     )
-
-
-def _cost_relevant_states(F: np.ndarray, Q: np.ndarray) -> np.ndarray:
-    """Indices of the weighted states and of every state that influences them through F.
-
-    States outside this set (for the AUV: the positions x, y, z and the heading ψ, which no
-    force depends on) cannot change the cost, so the DARE is solved on the rest: on the full
-    state the integrators x, y, ψ are unweighted and not stabilizable from (n, δ_s), and scipy's
-    solver has no solution.
-    """
-    tol = 1e-12 * max(1.0, float(np.abs(F).max()))
-    inside = np.any(Q != 0, axis=0) | np.any(Q != 0, axis=1)
-    pattern = np.abs(F) > tol
-    while True:
-        grown = inside | np.any(pattern[inside], axis=0)
-        if np.array_equal(grown, inside):
-            return np.flatnonzero(inside)
-        inside = grown
 
 
 class RecedingHorizon:
@@ -167,7 +154,7 @@ class RecedingHorizon:
         if self.problem.terminal != "dare":
             return None, self.problem.terminal
         b = self.problem
-        sub = _cost_relevant_states(F, b.Q)
+        sub = cost_relevant_states(F, b.Q)
         Fs, Gs, Qs = F[np.ix_(sub, sub)], G[sub], b.Q[np.ix_(sub, sub)]
         self._terminal_error = None
         try:
@@ -241,11 +228,11 @@ class RecedingHorizon:
         if res.success:
             du_plan = res.du.reshape(Nc, nu)
             move = du_plan[0]
-            if np.any(move < lo - tol) or np.any(move > hi + tol):
+            if (move < lo - tol).any() or (move > hi + tol).any():
                 status = "move_violates_limits"
             else:
                 du_plan = du_plan.copy()
-                du_plan[0] = np.clip(move, lo, hi)
+                du_plan[0] = np.minimum(np.maximum(move, lo), hi)
         success = res.success and status == res.status
         if success:
             self._plan = du_plan[1:].copy()
@@ -338,7 +325,7 @@ class RecedingHorizon:
         error = getattr(res, "error", None)
         try:
             du = np.asarray(res.du, dtype=float)
-            ok_answer = du.shape == (n_du,) and bool(np.all(np.isfinite(du)))
+            ok_answer = du.shape == (n_du,) and bool(np.isfinite(du).all())
             success = res.success is True or res.success is np.True_
         except Exception as exc:  # not even an array of numbers
             return _failed("invalid_answer", n_du, getattr(res, "solver", "?")), (
