@@ -288,7 +288,7 @@ def replay(Np: int, Nc: int, X: np.ndarray, U: np.ndarray, cp: Any) -> dict[str,
                 _, info = clock("auvlab", ctrl.step, x, up)
                 routes[info.qp_route] = routes.get(info.qp_route, 0) + 1
             elif who == "lean_proxqp":
-                clock(who, _lean_proxqp, lean_p, x, up)
+                z_p = clock(who, _lean_proxqp, lean_p, x, up)
             elif who == "lean_daqp":
                 z_lean = clock(who, _lean_daqp, lean_d, x, up)
             elif cp is not None:
@@ -297,7 +297,8 @@ def replay(Np: int, Nc: int, X: np.ndarray, U: np.ndarray, cp: Any) -> dict[str,
                 z_c = clock("cvx", cvx_step, x, up)
         qp_a, res_a = captured[-1]
         za = _first(qp_a, res_a.z)
-        err["lean"] = max(err["lean"], float(np.max(np.abs(_first(qp_a, z_lean) - za))))
+        for z in (z_lean, z_p):  # both lean candidates
+            err["lean"] = max(err["lean"], float(np.max(np.abs(_first(qp_a, z) - za))))
         if cp is not None:
             err["cvx"] = max(err["cvx"], float(np.max(np.abs(_first(qp_a, z_c) - za))))
     return {
@@ -435,8 +436,8 @@ def run(quick: bool = False) -> list[C.Section]:
         "*first* (the replay's first step, cold: no previous result) are wall-clock. *floor* "
         "= the faster median of the lean step with ProxQP warm and with DAQP; *wall ratio* "
         "is the same ratio of wall-clock medians; errors are the largest difference of the "
-        "first move from auvlab's, in units of the rate limit. *routes*: which route of "
-        "auvlab's solver answered the QPs.\n\n"
+        "first move (of either lean candidate, of CVXPY) from auvlab's, in units of the rate "
+        "limit. *routes*: which route of auvlab's solver answered the QPs.\n\n"
         + C.table(
             [
                 "Np/Nc",
