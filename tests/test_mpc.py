@@ -428,3 +428,39 @@ def test_set_reference_validation(paper_start):
     lin = LinearMPC([[0.9]], [[0.1]], Np=3, Q=[1.0], R=[0.1], x_ref=[1.0])
     with pytest.raises(DimensionError, match=r"x_ref: expected shape \(1,\)"):
         lin.set_reference([1.0, 2.0])
+
+
+@pytest.mark.parametrize(("Np", "Nc"), [(12, 4), (20, 20)])
+def test_controller_qp_equals_the_public_pipeline(Np, Nc):
+    """The controller's step (inlined ZOH, doubling prediction, no re-validation) builds the QP
+    that the public path linearize → discretize → state_prediction → builder.build gives, and
+    its applied move is DAQP's on that QP to 1e-8 of the rate limit, mid-transient (limits
+    active)."""
+    from auvlab.discretization import discretize
+    from auvlab.linearization import linearize
+    from auvlab.mpc import QPSolver
+    from auvlab.paper import PaperScenario
+    from auvlab.prediction import state_prediction
+    from auvlab.simulate import simulate_closed_loop
+
+    sc = PaperScenario()
+    x0, u0 = sc.initial_condition()
+    res = simulate_closed_loop(sc.controller(Np, Nc), x0, u0, 3.0, substeps=sc.substeps)
+    ctrl = sc.controller(Np, Nc)
+    seen = []
+    real = ctrl.solver.solve
+    ctrl.solver.solve = lambda qp: seen.append(qp) or real(qp)
+    for k in (4, 8):
+        x, up = res.x[:, k], res.u[:, k - 1]
+        u_new, _ = ctrl.step(x, up)
+        lin = linearize(ctrl.vehicle, x, up, inputs=ctrl.inputs, method="analytic")
+        d = discretize(lin, dt=sc.dt)
+        p = state_prediction(d.F, d.G, Np, Nc, d.h)
+        X_free = p.c + np.tile(x, Np)  # x_k + the deviation prediction with ΔU = 0
+        qp = ctrl.builder.build(X_free, p.Sdu, ctrl.x_ref, up[ctrl.input_indices])
+        mine = seen[-1]
+        for a, b in ((mine.P, qp.P), (mine.q, qp.q), (mine.G, qp.G), (mine.h, qp.h)):
+            assert np.abs(a - b).max() <= 1e-9 * max(1.0, np.abs(b).max())
+        z = QPSolver("daqp").solve(qp).z
+        moved = (u_new - up)[ctrl.input_indices] / ctrl.builder.scale_u
+        assert np.abs(moved - z[:2]).max() <= 1e-8
