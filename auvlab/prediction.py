@@ -145,17 +145,10 @@ def prediction_matrices(
     Np_i, Nc_i = check_horizons(Np, Nc)
     ny, nu = Cm.shape[0], Bm.shape[1]
     check_work_size("Np", Np, 8.0 * Np_i * ny * (Am.shape[0] + Nc_i * nu + nu))
-    F = np.empty((Np_i * ny, Am.shape[0]))
-    markov = np.empty((Np_i, ny, nu))  # markov[i] = C A^i B
-    CAi = Cm.copy()  # C A^i, starting at i = 0
     with np.errstate(over="ignore", invalid="ignore"):
-        for i in range(Np_i):
-            markov[i] = CAi @ Bm
-            CAi = CAi @ Am
-            F[i * ny : (i + 1) * ny] = CAi
-    Phi = np.zeros((Np_i * ny, Nc_i * nu))
-    for j in range(Nc_i):
-        Phi[j * ny :, j * nu : (j + 1) * nu] = markov[: Np_i - j].reshape(-1, nu)
+        CA = _power_blocks(Am.T, Cm.T, Np_i + 1).transpose(0, 2, 1)  # C A^i, i = 0 … Np
+        F = CA[1:].reshape(Np_i * ny, Am.shape[0])
+        Phi = _gather(CA[:-1] @ Bm, Np_i, Nc_i)  # block (i, j): C A^{i−j} B, i >= j
     cause = f"A_e^i overflows over Np = {Np_i} steps (largest |A_e| entry {np.max(np.abs(Am)):g})"
     check_finite_result(F, "prediction_matrices (F)", cause)
     return F, check_finite_result(Phi, "prediction_matrices (Phi)", cause)
@@ -244,19 +237,13 @@ def state_prediction(
     Np_i, Nc_i = check_horizons(Np, Nc)
     nx, nu = Gm.shape
     check_work_size("Np", Np, 8.0 * Np_i * nx * (3 * nx + nu + Nc_i * nu + 1))
-    with np.errstate(over="ignore", invalid="ignore"):
-        pred = _state_prediction(Fm, Gm, Np_i, Nc_i, hv)
-    # The last row block of Sx (F^Np), of Su (Σ_{l<Np} F^l G, whose blocks fill Sdu) and of c
-    # (Σ_{l<Np} F^l h) is non-finite whenever any block is: an overflow never comes back.
-    for name, block in (("Sx", pred.Sx[-nx:]), ("Sdu", pred.Su[-nx:]), ("c", pred.c[-nx:])):
-        check_finite_result(
-            block,
-            f"state_prediction ({name})",
-            f"F^i overflows over Np = {Np_i} steps: largest |F| entry {np.max(np.abs(Fm)):g}, "
-            f"largest |G| entry {np.max(np.abs(Gm)):g} (expected a discretized model, e.g. from "
-            "auvlab.discretize)",
-        )
-    return pred
+    B = np.concatenate([np.eye(nx), Gm, hv[:, None]], axis=1)
+    Y, cum = _prediction_blocks(Fm, B, Np_i, 1)  # F^l [I, G, h] (l <= Np) and Σ_{l<i}
+    Su = cum[:, :, nx : nx + nu]
+    return StatePrediction(
+        Y[1:, :, :nx].reshape(Np_i * nx, nx), Su.reshape(Np_i * nx, nu), _gather(Su, Np_i, Nc_i),
+        cum[:, :, :nx].reshape(Np_i * nx, nx), cum[:, :, -1].ravel(), Np_i, Nc_i, nx, nu,
+    )  # fmt: skip
 
 
 @lru_cache(maxsize=32)
@@ -301,21 +288,25 @@ def _gather(Su: np.ndarray, Np: int, Nc: int) -> np.ndarray:
     return ext[_move_index(Np, Nc, nx, nu)]
 
 
-def _state_prediction(
-    Fm: np.ndarray, Gm: np.ndarray, Np: int, Nc: int, hv: np.ndarray
-) -> StatePrediction:
-    """:func:`state_prediction` on validated float arrays and horizons (no checks)."""
-    nx, nu = Gm.shape
-    B = np.concatenate([np.eye(nx), Gm, hv[:, None]], axis=1)
-    Y = _power_blocks(Fm, B, Np + 1)  # F^l [I, G, h], l = 0 … Np
-    cum = np.cumsum(Y[:Np], axis=0)  # Σ_{l<i} F^l [I, G, h], summed in order
-    Sx = Y[1:, :, :nx].reshape(Np * nx, nx)
-    Sh = cum[:, :, :nx].reshape(Np * nx, nx)
-    Su = cum[:, :, nx : nx + nu]
-    Sdu = _gather(Su, Np, Nc)
-    return StatePrediction(
-        Sx, Su.reshape(Np * nx, nu), Sdu, Sh, cum[:, :, -1].ravel(), Np, Nc, nx, nu
-    )
+def _prediction_blocks(
+    F: np.ndarray, B: np.ndarray, Np: int, extra: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """F^l B for l < Np + extra, and Σ_{l<i} F^l B for i = 1 … Np (summed in order).
+
+    Raises NonFiniteError when F^i overflows: the last blocks are non-finite whenever any block
+    is (an overflow never comes back).
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        Y = _power_blocks(F, B, Np + extra)
+        cum = np.cumsum(Y[:Np], axis=0)
+    if not (np.isfinite(Y[-1]).all() and np.isfinite(cum[-1]).all()):
+        check_finite_result(
+            np.array([np.nan]),
+            "state_prediction",
+            f"F^i overflows over Np = {Np} steps: largest |F| entry {np.max(np.abs(F)):g} "
+            "(expected a discretized model, e.g. from auvlab.discretize)",
+        )
+    return Y, cum
 
 
 def move_prediction(
@@ -342,14 +333,7 @@ def move_prediction(
     True
     """
     nu = G.shape[1]
-    with np.errstate(over="ignore", invalid="ignore"):
-        cum = np.cumsum(_power_blocks(F, np.column_stack([G, h]), Np), axis=0)
-    if not np.isfinite(cum[-1]).all():
-        check_finite_result(
-            cum[-1],
-            "state_prediction (Sdu, c)",
-            f"F^i overflows over Np = {Np} steps: largest |F| entry {np.max(np.abs(F)):g}",
-        )
+    cum = _prediction_blocks(F, np.column_stack([G, h]), Np, 0)[1]
     return _gather(cum[:, :, :nu], Np, Nc), cum[:, :, nu].ravel()
 
 

@@ -99,6 +99,38 @@ class _Controller:
         p = horizon.problem
         self.Np, self.Nc, self.nx, self.nu = p.Np, p.Nc, p.nx, p.nu
 
+    def step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
+        """One receding-horizon step: the input to apply on [t_k, t_k + dt).
+
+        Parameters
+        ----------
+        x : (nx,) array_like
+            Measured state x_k ((12,) for :class:`MPCController`).
+        u_prev : (nu,) array_like
+            The input applied on the previous interval, u_{k−1} (all five inputs for
+            :class:`MPCController`).
+
+        Returns
+        -------
+        u : ndarray
+            The input to apply: ``u_prev`` with the controlled inputs moved by Δu_0 (always
+            within the hard input and rate limits).
+        info : StepInfo
+
+        Notes
+        -----
+        The step runs with ``blas_threads`` BLAS threads (default 1) and restores the caller's
+        count when it returns (:class:`~auvlab.mpc.threads.BlasThreads`).
+        """
+        if self.blas_threads is None:
+            return self._step(x, u_prev)
+        with self._blas():
+            return self._step(x, u_prev)
+
+    def _step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
+        """:meth:`step` without the thread limit (each controller's own)."""
+        raise NotImplementedError
+
     def _blas(self) -> BlasThreads:
         """The thread limit of this controller (made once, rebuilt if ``blas_threads`` changed)."""
         n = int(self.blas_threads or 1)
@@ -254,20 +286,6 @@ class LinearMPC(_Controller):
             )  # fmt: skip
             self._target_ref = ref.copy()
         return self.target
-
-    def step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
-        """One receding-horizon step from state ``x`` (nx,) and last input ``u_prev`` (nu,).
-
-        Returns
-        -------
-        u : (nu,) ndarray
-            Input to apply, ``u_prev + Δu_0``.
-        info : StepInfo
-        """
-        if self.blas_threads is None:
-            return self._step(x, u_prev)
-        with self._blas():
-            return self._step(x, u_prev)
 
     def _step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
         """:meth:`step` without the thread limit."""
@@ -546,33 +564,6 @@ class MPCController(_Controller):
         ref = as_vector(x_ref, "x_ref", N_STATES, labels=STATES)
         check_pitch(ref[StateIdx.THETA], "x_ref['theta']")
         self.horizon.set_reference(ref)
-
-    def step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
-        """One MPC sample: the input to apply on [t_k, t_k + dt).
-
-        Parameters
-        ----------
-        x : (12,) array_like
-            Measured state x_k.
-        u_prev : (5,) array_like
-            The input applied on the previous interval, u_{k−1}.
-
-        Returns
-        -------
-        u : (5,) ndarray
-            u_{k−1} with the controlled inputs moved by Δu_0; always within the hard input and
-            rate limits.
-        info : StepInfo
-
-        Notes
-        -----
-        The step runs with ``blas_threads`` BLAS threads (default 1) and restores the caller's
-        count when it returns (:class:`~auvlab.mpc.threads.BlasThreads`).
-        """
-        if self.blas_threads is None:
-            return self._step(x, u_prev)
-        with self._blas():
-            return self._step(x, u_prev)
 
     def _step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
         """:meth:`step` without the thread limit."""

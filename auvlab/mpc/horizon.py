@@ -76,17 +76,10 @@ def default_solver(solver: str | QPSolver) -> QPSolver:
 def _failed(status: str, n_du: int, solver: str) -> QPResult:
     """A failed QPResult (no answer) with ``status``."""
     return QPResult(
-        z=np.full(0, np.nan),
-        status=status,
-        success=False,
-        iterations=None,
-        objective=float("inf"),
-        max_violation=float("inf"),
-        solve_time=0.0,
-        du=np.full(n_du, np.nan),
-        slack=float("nan"),
-        solver=str(solver),
-    )
+        z=np.full(0, np.nan), status=status, success=False, iterations=None,
+        objective=float("inf"), max_violation=float("inf"), solve_time=0.0,
+        du=np.full(n_du, np.nan), slack=float("nan"), solver=str(solver),
+    )  # fmt: skip
 
 
 class RecedingHorizon:

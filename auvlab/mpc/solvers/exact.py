@@ -12,7 +12,7 @@ import numpy as np
 
 from ..qp import CondensedQP
 
-__all__ = ["EXACT_BACKENDS", "solve_exact", "solve_exact_dual"]
+__all__ = ["EXACT_BACKENDS", "solve_exact_dual"]
 
 EXACT_BACKENDS = ("daqp", "quadprog")
 """Active-set solvers (exact up to round-off), driven through their own APIs: valid fallbacks."""
@@ -21,22 +21,15 @@ _NO_BOUND = 1e30
 """DAQP's "no bound" (its own convention for an infinite side)."""
 
 
-def solve_exact(qp: CondensedQP, name: str) -> tuple[np.ndarray | None, str]:
-    """Solve ``qp`` with an exact active-set solver through its own API: (z or None, status).
+def solve_exact_dual(
+    qp: CondensedQP, name: str
+) -> tuple[np.ndarray | None, str, tuple[np.ndarray, np.ndarray] | None, int | None]:
+    """Solve ``qp`` with an exact active-set solver through its own API, with the multipliers.
 
     DAQP (``daqp.solve``, its first n constraint rows are the variable bounds) at the same
     tolerances as through qpsolvers (primal 1e-10, dual 1e-12); quadprog (``solve_qp``: minimize
     ½xᵀGx − aᵀx subject to Cᵀx ≥ b, equality columns first) with the bounds written as rows.
     Never raises for a solver failure: the status is "failed" or "error".
-    """
-    z, status, _, _ = solve_exact_dual(qp, name)
-    return z, status
-
-
-def solve_exact_dual(
-    qp: CondensedQP, name: str
-) -> tuple[np.ndarray | None, str, tuple[np.ndarray, np.ndarray] | None, int | None]:
-    """:func:`solve_exact` with the multipliers and the iteration count.
 
     Returns (z or None, status, (lam_in, lam_box) or None, iterations or None).
 

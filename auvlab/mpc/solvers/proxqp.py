@@ -80,13 +80,7 @@ class ProxQP:
     @staticmethod
     def _key(qp: CondensedQP) -> tuple[int, int, int]:
         """The workspace key of ``qp``: (variables, equality rows, inequality rows)."""
-        n_eq = 0 if qp.A is None else int(qp.A.shape[0])
-        n_in = 0 if qp.G is None else int(qp.G.shape[0])
-        return qp.n, n_eq, n_in
-
-    def has_workspace(self, qp: CondensedQP) -> bool:
-        """Whether a workspace of ``qp``'s size exists (its next solve is warm-started)."""
-        return self._key(qp) in self._workspaces
+        return qp.n, 0 if qp.A is None else int(qp.A.shape[0]), 0 if qp.G is None else len(qp.G)
 
     def is_fresh(self, qp: CondensedQP) -> bool:
         """No workspace of this size yet, since :meth:`reset` (nor one a failure dropped)."""
