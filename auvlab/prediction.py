@@ -12,7 +12,8 @@ Two equivalent ways to predict over a horizon of Np samples with Nc ≤ Np input
   affine term h of a linearization away from equilibrium — states directly:
   ``X = Sx x_0 + Su u_{−1} + Sdu ΔU + c`` (:func:`state_prediction`).
 
-All matrices are built by block recursion (one matrix product per step), never by matrix powers.
+All matrices are built by block recursion (the powers F^l by doubling, one matrix product per
+doubling), never by separate matrix powers.
 The function examples reproduce Wang's Example 1.2 (A = 0.8, B = 0.1, C = 1, Np = 10, Nc = 4).
 """
 
@@ -38,6 +39,7 @@ from .exceptions import ConfigurationError, DimensionError, SingularityError
 __all__ = [
     "StatePrediction",
     "augment_delta_u",
+    "move_prediction",
     "prediction_matrices",
     "receding_horizon_gains",
     "state_prediction",
@@ -143,17 +145,10 @@ def prediction_matrices(
     Np_i, Nc_i = check_horizons(Np, Nc)
     ny, nu = Cm.shape[0], Bm.shape[1]
     check_work_size("Np", Np, 8.0 * Np_i * ny * (Am.shape[0] + Nc_i * nu + nu))
-    F = np.empty((Np_i * ny, Am.shape[0]))
-    markov = np.empty((Np_i, ny, nu))  # markov[i] = C A^i B
-    CAi = Cm.copy()  # C A^i, starting at i = 0
     with np.errstate(over="ignore", invalid="ignore"):
-        for i in range(Np_i):
-            markov[i] = CAi @ Bm
-            CAi = CAi @ Am
-            F[i * ny : (i + 1) * ny] = CAi
-    Phi = np.zeros((Np_i * ny, Nc_i * nu))
-    for j in range(Nc_i):
-        Phi[j * ny :, j * nu : (j + 1) * nu] = markov[: Np_i - j].reshape(-1, nu)
+        CA = _power_blocks(Am.T, Cm.T, Np_i + 1).transpose(0, 2, 1)  # C A^i, i = 0 … Np
+        F = CA[1:].reshape(Np_i * ny, Am.shape[0])
+        Phi = _gather(CA[:-1] @ Bm, Np_i, Nc_i)  # block (i, j): C A^{i−j} B, i >= j
     cause = f"A_e^i overflows over Np = {Np_i} steps (largest |A_e| entry {np.max(np.abs(Am)):g})"
     check_finite_result(F, "prediction_matrices (F)", cause)
     return F, check_finite_result(Phi, "prediction_matrices (Phi)", cause)
@@ -242,19 +237,13 @@ def state_prediction(
     Np_i, Nc_i = check_horizons(Np, Nc)
     nx, nu = Gm.shape
     check_work_size("Np", Np, 8.0 * Np_i * nx * (3 * nx + nu + Nc_i * nu + 1))
-    with np.errstate(over="ignore", invalid="ignore"):
-        pred = _state_prediction(Fm, Gm, Np_i, Nc_i, hv)
-    # The last row block of Sx (F^Np), of Su (Σ_{l<Np} F^l G, whose blocks fill Sdu) and of c
-    # (Σ_{l<Np} F^l h) is non-finite whenever any block is: an overflow never comes back.
-    for name, block in (("Sx", pred.Sx[-nx:]), ("Sdu", pred.Su[-nx:]), ("c", pred.c[-nx:])):
-        check_finite_result(
-            block,
-            f"state_prediction ({name})",
-            f"F^i overflows over Np = {Np_i} steps: largest |F| entry {np.max(np.abs(Fm)):g}, "
-            f"largest |G| entry {np.max(np.abs(Gm)):g} (expected a discretized model, e.g. from "
-            "auvlab.discretize)",
-        )
-    return pred
+    B = np.concatenate([np.eye(nx), Gm, hv[:, None]], axis=1)
+    Y, cum = _prediction_blocks(Fm, B, Np_i, 1)  # F^l [I, G, h] (l <= Np) and Σ_{l<i}
+    Su = cum[:, :, nx : nx + nu]
+    return StatePrediction(
+        Y[1:, :, :nx].reshape(Np_i * nx, nx), Su.reshape(Np_i * nx, nu), _gather(Su, Np_i, Nc_i),
+        cum[:, :, :nx].reshape(Np_i * nx, nx), cum[:, :, -1].ravel(), Np_i, Nc_i, nx, nu,
+    )  # fmt: skip
 
 
 @lru_cache(maxsize=32)
@@ -271,23 +260,81 @@ def _move_index(Np: int, Nc: int, nx: int, nu: int) -> np.ndarray:
     return idx
 
 
-def _state_prediction(
-    Fm: np.ndarray, Gm: np.ndarray, Np: int, Nc: int, hv: np.ndarray
-) -> StatePrediction:
-    """:func:`state_prediction` on validated float arrays and horizons (no checks)."""
-    nx, nu = Gm.shape
-    powers = np.empty((Np + 1, nx, nx))  # F^0 .. F^Np, one product per step
-    powers[0] = np.eye(nx)
-    for i in range(Np):
-        np.matmul(Fm, powers[i], out=powers[i + 1])
-    Sx = powers[1:].reshape(Np * nx, nx)
-    Sh = np.cumsum(powers[:Np], axis=0).reshape(Np * nx, nx)  # Σ_{l<i} F^l, summed in order
-    Su = Sh @ Gm  # blocks Σ_{l<i} F^l G
+def _power_blocks(F: np.ndarray, B: np.ndarray, N: int) -> np.ndarray:
+    """(N, nx, k): F^l B for l = 0 … N−1, by doubling: [F^n B … F^{2n−1} B] = F^n [B … F^{n−1} B].
+
+    One matrix product per doubling (and one squaring F^n → F^2n), log2 N of each, instead of
+    N small products; equal to the step-by-step recursion to round-off (tested to 1e-12).
+    """
+    nx, k = B.shape
+    Y = np.empty((nx, N, k))
+    Y[:, 0] = B
+    n, Fn = 1, F
+    while n < N:
+        m = min(n, N - n)
+        Y[:, n : n + m] = (Fn @ Y[:, :m].reshape(nx, m * k)).reshape(nx, m, k)
+        n += m
+        if n < N:
+            Fn = Fn @ Fn
+    return Y.transpose(1, 0, 2)
+
+
+def _gather(Su: np.ndarray, Np: int, Nc: int) -> np.ndarray:
+    """Sdu (Np·nx, Nc·nu) from the blocks Su (Np, nx, nu): block (i, j) is Su[i − j], or 0."""
+    _, nx, nu = Su.shape
     ext = np.empty(Np * nx * nu + 1)
-    ext[:-1] = Su.ravel()
+    ext[:-1].reshape(Np, nx, nu)[...] = Su
     ext[-1] = 0.0
-    Sdu = ext[_move_index(Np, Nc, nx, nu)]
-    return StatePrediction(Sx, Su, Sdu, Sh, Sh @ hv, Np, Nc, nx, nu)
+    return ext[_move_index(Np, Nc, nx, nu)]
+
+
+def _prediction_blocks(
+    F: np.ndarray, B: np.ndarray, Np: int, extra: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """F^l B for l < Np + extra, and Σ_{l<i} F^l B for i = 1 … Np (summed in order).
+
+    Raises NonFiniteError when F^i overflows: the last blocks are non-finite whenever any block
+    is (an overflow never comes back).
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        Y = _power_blocks(F, B, Np + extra)
+        cum = np.cumsum(Y[:Np], axis=0)
+    if not (np.isfinite(Y[-1]).all() and np.isfinite(cum[-1]).all()):
+        check_finite_result(
+            np.array([np.nan]),
+            "state_prediction",
+            f"F^i overflows over Np = {Np} steps: largest |F| entry {np.max(np.abs(F)):g} "
+            "(expected a discretized model, e.g. from auvlab.discretize)",
+        )
+    return Y, cum
+
+
+def move_prediction(
+    F: np.ndarray, G: np.ndarray, h: np.ndarray, Np: int, Nc: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(Sdu, c)`` of :func:`state_prediction` for float arrays and checked horizons.
+
+    The controllers' per-sample path: only the two matrices the deviation prediction
+    ``X̃ = Sdu ΔU + c`` needs, from the powers F^l [G, h] by doubling (no Sx, no Sh), without
+    re-validating the arrays (a discretized model: (nx, nx), (nx, nu), (nx,)).
+
+    Raises
+    ------
+    NonFiniteError
+        F^i overflows over the horizon (as :func:`state_prediction`).
+
+    Examples
+    --------
+    >>> import numpy as np, auvlab as auv
+    >>> F, G, h = np.array([[1.0]]), np.array([[0.5]]), np.array([0.1])
+    >>> Sdu, c = move_prediction(F, G, h, 3, 2)
+    >>> p = auv.state_prediction(F, G, 3, 2, h)
+    >>> bool(np.allclose(Sdu, p.Sdu) and np.allclose(c, p.c))
+    True
+    """
+    nu = G.shape[1]
+    cum = _prediction_blocks(F, np.column_stack([G, h]), Np, 0)[1]
+    return _gather(cum[:, :, :nu], Np, Nc), cum[:, :, nu].ravel()
 
 
 def _check_F_Phi(F: ArrayLike, Phi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
