@@ -276,6 +276,8 @@ def _paper_scenario(args: argparse.Namespace) -> Any:
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
+    import functools
+    import importlib
     import signal
 
     from . import paper
@@ -297,7 +299,11 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         previous = {}
     try:
         with OutputLock(out, "--out"):
-            result = paper.run(scenario, progress=not args.no_progress, jobs=args.jobs)
+            # the figures' imports (pyplot, about half a second) while the workers compute
+            pyplot = functools.partial(importlib.import_module, "matplotlib.pyplot")
+            result = paper.run(
+                scenario, progress=not args.no_progress, jobs=args.jobs, while_waiting=pyplot
+            )
             written = paper.write_outputs(result, out)
     except (_Stopped, KeyboardInterrupt) as exc:
         signum = exc.signum if isinstance(exc, _Stopped) else signal.SIGINT

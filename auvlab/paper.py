@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
@@ -588,6 +589,7 @@ def run(
     t_final: float | None = None,
     progress: bool = False,
     jobs: int | None = 1,
+    while_waiting: Callable[[], object] | None = None,
 ) -> PaperRun:
     """Simulate the paper's closed loop for each horizon.
 
@@ -606,6 +608,9 @@ def run(
         core (at most one per horizon). The results do not depend on it: every horizon is the
         same deterministic computation. On a machine with spare cores, the per-step timings
         recorded in the results are those of the parallel runs.
+    while_waiting : callable, optional
+        With ``jobs > 1``: called once in this process as soon as every horizon has been handed
+        to a worker, while they compute (``auvlab paper`` imports its plotting code there).
 
     Returns
     -------
@@ -634,14 +639,19 @@ def run(
         for Np in scenario.horizons:
             done[Np] = _run_one(scenario, Np, x0, u0, progress)
     else:
-        done = _run_parallel(scenario, x0, u0, jobs, progress)
+        done = _run_parallel(scenario, x0, u0, jobs, progress, while_waiting)
     results = {Np: done[Np][0] for Np in scenario.horizons}
     summary = {Np: done[Np][1] for Np in scenario.horizons}
     return PaperRun(scenario=scenario, results=results, summary=summary)
 
 
 def _run_parallel(
-    scenario: PaperScenario, x0: np.ndarray, u0: np.ndarray, jobs: int, progress: bool
+    scenario: PaperScenario,
+    x0: np.ndarray,
+    u0: np.ndarray,
+    jobs: int,
+    progress: bool,
+    while_waiting: Callable[[], object] | None = None,
 ) -> dict[int, tuple[ClosedLoopResult, dict[str, Any]]]:
     """Every horizon in its own process, at most ``jobs`` at a time, the longest first.
 
@@ -656,11 +666,7 @@ def _run_parallel(
     import time
     from multiprocessing.connection import wait
 
-    # forkserver (POSIX): workers start from a fresh single-threaded server, not by forking this
-    # process (whose BLAS and solver threads make fork unsafe); spawn elsewhere. Measured here:
-    # the whole CLI run 7.2 s with fork, 7.4 s with forkserver, 8.7 s with spawn.
-    starts = multiprocessing.get_all_start_methods()
-    method = "forkserver" if "forkserver" in starts else "spawn"
+    method = _start_method()
     ctx = cast("ForkServerContext | SpawnContext", multiprocessing.get_context(method))
     if method == "forkserver":
         # the server imports auvlab once and every worker is forked from it, instead of each
@@ -684,6 +690,9 @@ def _run_parallel(
                 send.close()
                 alive_r.close()
                 running[recv] = (Np, proc, alive_w)
+            if while_waiting is not None and not pending:  # after the last fork
+                while_waiting()
+                while_waiting = None
             for conn in cast("list[Connection]", wait(list(running))):
                 Np, proc, alive_w = running.pop(conn)
                 try:
@@ -709,6 +718,25 @@ def _run_parallel(
     finally:
         _stop_workers(running, method)
     return out
+
+
+def _start_method() -> str:
+    """The start method of the workers: fork on Linux in a single-threaded caller, else forkserver.
+
+    A forked worker starts at once with everything imported; the fork server first imports
+    auvlab again (about half a second, on the critical path of ``auvlab paper``). Fork is kept
+    for a single-threaded caller (a notebook kernel or a GUI runs threads that may hold locks)
+    and for Linux (macOS system libraries are not fork-safe); OpenBLAS's own idle threads stop
+    and restart across a fork (its ``pthread_atfork`` handlers).
+    """
+    import multiprocessing
+    import sys
+    import threading
+
+    starts = multiprocessing.get_all_start_methods()
+    if sys.platform.startswith("linux") and "fork" in starts and threading.active_count() == 1:
+        return "fork"
+    return "forkserver" if "forkserver" in starts else "spawn"
 
 
 def _stop_workers(running: dict[Any, tuple[int, Any, Any]], method: str) -> None:
@@ -773,6 +801,7 @@ def _worker(
     import threading
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides; it terminates us
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not a forked parent's handler
     _die_with_parent()
 
     def watch() -> None:
@@ -842,27 +871,65 @@ def write_outputs(paper_run: PaperRun, out_dir: str | Path) -> list[Path]:
 
 
 def _write_files(paper_run: PaperRun, out: Path) -> list[Path]:
-    """The files of :func:`write_outputs`, written into the existing folder ``out``."""
-    import matplotlib.pyplot as plt
+    """The files of :func:`write_outputs`, written into the existing folder ``out``.
+
+    Where :func:`_start_method` allows a fork, a forked child draws the first figures and writes
+    the trajectories while this process draws the others (a second core halves the ~1 s of
+    figures; the child inherits the results, nothing is copied). If the child fails, its share
+    is written here.
+    """
+    import multiprocessing
 
     from ._output import strict_json
-    from .plotting import paper_figures
+    from .plotting import PAPER_FIGURES
 
-    written: list[Path] = []
     runs = list(paper_run.results.values())
-    for stem, fig in paper_figures(runs).items():
-        path = out / f"{stem}.png"
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        written.append(path)
-    for Np, res in paper_run.results.items():
-        written.append(res.to_csv(out / f"trajectory_Np{Np}.csv"))
-    sc = asdict(paper_run.scenario)
+    csvs = {out / f"trajectory_Np{Np}.csv": res for Np, res in paper_run.results.items()}
+    stems = list(PAPER_FIGURES)
+    child = None
+    if _start_method() == "fork":
+        ctx = multiprocessing.get_context("fork")
+        child = ctx.Process(target=_write_share, args=(runs, out, stems[:2], csvs, True))
+        child.start()
+    try:
+        _write_share(runs, out, stems[2:], {})
+        if child is not None:
+            child.join()
+        if child is None or child.exitcode != 0:
+            _write_share(runs, out, stems[:2], csvs)
+    finally:
+        if child is not None and child.is_alive():
+            child.terminate()
+            child.join()
     payload = {
-        "scenario": sc,
+        "scenario": asdict(paper_run.scenario),
         "horizons": {str(Np): s for Np, s in paper_run.summary.items()},
     }
-    path = out / "summary.json"
-    path.write_text(strict_json(payload))
-    written.append(path)
-    return written
+    (out / "summary.json").write_text(strict_json(payload))
+    return [*(out / f"{stem}.png" for stem in stems), *csvs, out / "summary.json"]
+
+
+def _write_share(
+    runs: list[ClosedLoopResult],
+    out: Path,
+    stems: list[str],
+    csvs: dict[Path, ClosedLoopResult],
+    forked: bool = False,
+) -> None:
+    """Figures ``stems`` of ``runs`` (PNG, 120 dpi) and the trajectories ``csvs`` into ``out``."""
+    if forked:  # the parent decides (it terminates us); no handler inherited from it
+        import signal
+
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        _die_with_parent()
+    import matplotlib.pyplot as plt
+
+    from .plotting import PAPER_FIGURES
+
+    for stem in stems:
+        fig: Any = PAPER_FIGURES[stem](runs).figure
+        fig.savefig(out / f"{stem}.png", dpi=120)
+        plt.close(fig)
+    for path, res in csvs.items():
+        res.to_csv(path)

@@ -352,15 +352,15 @@ def test_signal_stops_the_workers_and_leaves_nothing(signum, status, tmp_path):
         env=env,
     )
     try:
-        # wait until the fork server and both workers run (3+ descendants), then record them all
+        # wait until both workers run (forked: 2+ descendants), then record them all
         deadline = time.monotonic() + 180
         children: set[int] = set()
         while time.monotonic() < deadline and proc.poll() is None:
             children = _descendants(proc.pid)
-            if len(children) >= 3 and any(private_tmp.glob("pymp-*")):
+            if len(children) >= 2:
                 break
             time.sleep(0.05)
-        assert len(children) >= 3, f"expected the fork server and two workers, saw {children}"
+        assert len(children) >= 2, f"expected two workers, saw {children}"
         time.sleep(0.5)
         children |= _descendants(proc.pid)
         proc.send_signal(signum)
@@ -404,10 +404,10 @@ def test_sigkill_of_the_cli_takes_its_workers_along(tmp_path):
         children: set[int] = set()
         while time.monotonic() < deadline and proc.poll() is None:
             children = _descendants(proc.pid)
-            if len(children) >= 4:  # resource tracker, fork server, two workers
+            if len(children) >= 2:  # the two forked workers
                 break
             time.sleep(0.05)
-        assert len(children) >= 4, f"expected the helper processes, saw {children}"
+        assert len(children) >= 2, f"expected the two workers, saw {children}"
         proc.kill()
         proc.wait(timeout=30)
     finally:

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import itertools
 import json
 import math
+import threading
 
 import numpy as np
 import pytest
@@ -163,11 +165,21 @@ def test_parallel_horizons_give_the_same_results_as_sequential():
     seq = paper.run(horizons=(10, 5, 20), t_final=4.0, jobs=1)
     par = paper.run(horizons=(10, 5, 20), t_final=4.0, jobs=2)
     assert list(par.results) == [10, 5, 20]  # in the scenario's order, not completion order
-    for Np in (10, 5, 20):
-        np.testing.assert_array_equal(par.results[Np].x, seq.results[Np].x)
-        np.testing.assert_array_equal(par.results[Np].u, seq.results[Np].u)
-        assert [i.status for i in par.results[Np].info] == [i.status for i in seq.results[Np].info]
+    stop = threading.Event()  # a second thread: the workers come from the fork server instead
+    waiter = threading.Thread(target=stop.wait)
+    waiter.start()
+    try:
+        assert paper._start_method() != "fork"
+        served = paper.run(horizons=(10, 5, 20), t_final=4.0, jobs=2)
+    finally:
+        stop.set()
+        waiter.join()
+    for Np, other in itertools.product((10, 5, 20), (par, served)):
+        np.testing.assert_array_equal(other.results[Np].x, seq.results[Np].x)
+        np.testing.assert_array_equal(other.results[Np].u, seq.results[Np].u)
+        statuses = [i.status for i in other.results[Np].info]
+        assert statuses == [i.status for i in seq.results[Np].info]
         same = {k: v for k, v in seq.summary[Np].items() if not k.startswith("step_time")}
-        assert {k: par.summary[Np][k] for k in same} == same
+        assert {k: other.summary[Np][k] for k in same} == same
     with pytest.raises(auv.ConfigurationError, match="jobs"):
         paper.run(horizons=(10,), t_final=1.0, jobs=0)
