@@ -2,8 +2,11 @@
 
 Each case is one seed of a stored list; ``sample_case(seed)`` draws, from
 ``np.random.default_rng([BASE_SEED, seed])``, a start inside the envelope below, a horizon and a
-number of steps, and the loop runs through :func:`auvlab.simulate_closed_loop` (RK4 plant). At
-every step the test checks, independently of the controller's own bookkeeping:
+number of steps. ``run_case(seed)`` runs one loop through :func:`auvlab.simulate_closed_loop` (RK4
+plant); ``run_cases(seeds)`` runs a chunk of them side by side, each through its own controller,
+with the RK4 plants of all the cases in one batched evaluation per stage (48 states for the cost
+of eight single-point evaluations; the same moves as ``run_case`` to round-off, tested). At every
+step the test checks, independently of the controller's own bookkeeping:
 
 - the applied input: 0 ≤ n ≤ 1800 RPM, |δs| ≤ 30°, |Δn| ≤ 10 RPM, |Δδs| ≤ 1° (to 1e-7), the other
   planes unchanged, everything finite;
@@ -29,20 +32,23 @@ from __future__ import annotations
 
 import math
 import os
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
+from auvlab._fast import FastModel
 from auvlab.conventions import INPUTS, STATES
 from auvlab.model import trim
 from auvlab.mpc import MPCController, StepInfo
-from auvlab.simulate import ClosedLoopResult, simulate_closed_loop
+from auvlab.simulate import SINGULAR_PITCH, ClosedLoopResult, _rk4_plant, simulate_closed_loop
+from auvlab.vehicles import NPSAUV
 
 BASE_SEED = 20160907
 FULL_LOOPS = 1000
 DEFAULT_LOOPS = 48
-CHUNK = 12
+CHUNK = 48
 SEEDS = tuple(range(FULL_LOOPS))
 """The stored seed list: case ``i`` uses ``np.random.default_rng([BASE_SEED, SEEDS[i]])``."""
 
@@ -57,6 +63,8 @@ TOL = 1e-7
 Q_PAPER = {"u": 400.0, "v": 100.0, "w": 10.0, "p": 1.0, "q": 400.0, "r": 500.0, "theta": 400.0}
 R_PAPER = {"n": 0.01, "delta_s": 0.1 * (180.0 / math.pi) ** 2}
 X_REF = trim(speed=1.0, depth=10.0)[0]
+VEHICLE = NPSAUV()
+"""One vehicle for every controller: its fast model is fitted once (a fifth of a construction)."""
 
 
 def full_run(config: pytest.Config | None = None) -> bool:
@@ -124,6 +132,7 @@ def sample_case(seed: int) -> Case:
 def paper_controller(Np: int, **kw: object) -> MPCController:
     """The paper's controller (Table 2 limits, soft pitch/depth bounds)."""
     return MPCController(
+        VEHICLE,
         inputs=("n", "delta_s"),
         Np=Np,
         dt=DT,
@@ -138,14 +147,14 @@ def paper_controller(Np: int, **kw: object) -> MPCController:
     )
 
 
-_CONTROLLERS: dict[int, MPCController] = {}
+_CONTROLLERS: dict[tuple[int, int], MPCController] = {}
 
 
-def controller_for(Np: int) -> MPCController:
-    """One controller per horizon, reused across cases and reset before each."""
-    if Np not in _CONTROLLERS:
-        _CONTROLLERS[Np] = paper_controller(Np)
-    mpc = _CONTROLLERS[Np]
+def controller_for(Np: int, copy: int = 0) -> MPCController:
+    """Controller number ``copy`` of horizon ``Np``, reused across cases and reset before each."""
+    if (Np, copy) not in _CONTROLLERS:
+        _CONTROLLERS[Np, copy] = paper_controller(Np)
+    mpc = _CONTROLLERS[Np, copy]
     mpc.reset()
     return mpc
 
@@ -155,6 +164,46 @@ def run_case(seed: int) -> tuple[Case, ClosedLoopResult]:
     case = sample_case(seed)
     res = simulate_closed_loop(controller_for(case.Np), case.x0, case.u_prev, case.n_steps * DT)
     return case, res
+
+
+def run_cases(seeds: tuple[int, ...]) -> list[tuple[Case, ClosedLoopResult]]:
+    """The loops of ``seeds`` side by side: :func:`run_case`'s steps, the plants batched.
+
+    Sample k of every case still running: each controller steps from its own state, then one
+    RK4 step (simulate's, 5 substeps) advances all of them, its stages evaluated by
+    ``FastModel.f_batch`` on the stacked states instead of the single-point form.
+    """
+    cases = [sample_case(s) for s in seeds]
+    copies: Counter[int] = Counter()
+    ctrls = []
+    for c in cases:
+        ctrls.append(controller_for(c.Np, copies[c.Np]))  # a case of its own per controller
+        copies[c.Np] += 1
+    f = FastModel.of(ctrls[0].vehicle).f_batch
+    xs = [np.full((len(STATES), c.n_steps + 1), np.nan) for c in cases]
+    us = [np.full((len(INPUTS), c.n_steps), np.nan) for c in cases]
+    infos: list[list[StepInfo]] = [[] for _ in cases]
+    for x, c in zip(xs, cases, strict=True):
+        x[:, 0] = c.x0
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(max(c.n_steps for c in cases)):
+            live = [i for i, c in enumerate(cases) if k < c.n_steps]
+            for i in live:
+                u_prev = us[i][:, k - 1] if k else cases[i].u_prev
+                u_k, info = ctrls[i].step(xs[i][:, k], u_prev)
+                us[i][:, k] = u_k
+                infos[i].append(info)
+            X = np.stack([xs[i][:, k] for i in live], axis=1)
+            U = np.stack([us[i][:, k] for i in live], axis=1)
+            X = _rk4_plant(lambda _, X, U: f(X, U), 0.0, X, U, DT, 5)
+            ok = np.all(np.isfinite(X), axis=0) & (np.abs(X[THETA]) <= SINGULAR_PITCH)
+            assert ok.all(), f"seeds {[seeds[i] for i in live]}: state problem at step {k + 1}"
+            for j, i in enumerate(live):
+                xs[i][:, k + 1] = X[:, j]
+    return [
+        (c, ClosedLoopResult(t=DT * np.arange(c.n_steps + 1), x=x, u=u, dt=DT, info=tuple(i)))
+        for c, x, u, i in zip(cases, xs, us, infos, strict=True)
+    ]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -310,9 +359,22 @@ def test_check_loop_catches_a_broken_rate_limit():
     assert any("first planned input" in p for p in problems)
 
 
+def test_side_by_side_loops_are_simulate_closed_loop_to_round_off():
+    """run_cases (the batched plants) applies run_case's moves on cases with shared horizons."""
+    seeds = (0, 1, 2, 3, 5, 8, 13, 21)  # Np 4, 9, 8, 17, 15, 8, 9, 11: two cases at 8 and at 9
+    assert len({sample_case(s).Np for s in seeds}) < len(seeds)
+    for (case, fast), seed in zip(run_cases(seeds), seeds, strict=True):
+        _, plain = run_case(seed)
+        assert case.seed == seed
+        assert [i.qp_route for i in fast.info] == [i.qp_route for i in plain.info]
+        assert [i.fallback for i in fast.info] == [i.fallback for i in plain.info]
+        np.testing.assert_allclose(fast.u[N], plain.u[N], rtol=0, atol=1e-8 * N_RATE)
+        np.testing.assert_allclose(fast.u[DS], plain.u[DS], rtol=0, atol=1e-8 * D1)
+        np.testing.assert_allclose(fast.x, plain.x, rtol=0, atol=1e-10)
+
+
 def test_random_closed_loops(seed_chunk):
     problems: list[str] = []
-    for seed in seed_chunk:
-        case, res = run_case(seed)
+    for case, res in run_cases(seed_chunk):
         problems += check_loop(case, res)
     assert not problems, "\n".join(problems[:20])
