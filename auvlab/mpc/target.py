@@ -43,15 +43,17 @@ from numpy.typing import ArrayLike
 from .._validation import (
     as_matrix,
     as_vector,
+    bound_vector,
     check_indices,
     check_int,
+    check_order,
     check_positive,
-    psd_weight,
+    weight_matrix,
 )
 from ..conventions import INPUTS, N_INPUTS, N_STATES, StateIdx
 from ..dynamics import state_derivative
 from ..exceptions import InfeasibleError, SolverError
-from ..jacobians import jacobian
+from ..linearization import jacobian
 from ..model import trim
 from ..vehicles.npsauv import NPSAUV
 
@@ -107,8 +109,8 @@ def steady_state_target(
     u_max: ArrayLike | None = None,
     x_ref: ArrayLike | None = None,
     W: ArrayLike | None = None,
-    u_ref: object | None = None,
-    R_s: object | None = None,
+    u_ref: ArrayLike | None = None,
+    R_s: ArrayLike | None = None,
     relax_weight: float = 1e8,
     strict: bool = False,
 ) -> SteadyStateTarget:
@@ -166,19 +168,17 @@ def steady_state_target(
     t_idx = check_indices(tracked, nx, "tracked")
     r = as_vector(reference, "reference", t_idx.size)
     s_idx = np.arange(nx) if steady is None else check_indices(steady, nx, "steady")
-    lo = np.full(nu, -np.inf) if u_min is None else as_vector(u_min, "u_min", nu, finite=False)
-    hi = np.full(nu, np.inf) if u_max is None else as_vector(u_max, "u_max", nu, finite=False)
-    if np.any(lo > hi):
-        i = int(np.flatnonzero(lo > hi)[0])
-        raise InfeasibleError(f"u_min, u_max: u_min[{i}] = {lo[i]:g} > u_max[{i}] = {hi[i]:g}")
+    lo = bound_vector(u_min, "u_min", nu, -np.inf)
+    hi = bound_vector(u_max, "u_max", nu, np.inf)
+    check_order(lo, hi, "u_min", "u_max")
     if x_ref is None:
         xr = xl.copy()
         xr[t_idx] = r
     else:
         xr = as_vector(x_ref, "x_ref", nx)
-    Wm = np.eye(nx) if W is None else psd_weight(W, "W", nx)
+    Wm = np.eye(nx) if W is None else weight_matrix(W, "W", nx)
     ur = ul.copy() if u_ref is None else as_vector(u_ref, "u_ref", nu)
-    Rm = 1e-6 * np.eye(nu) if R_s is None else psd_weight(R_s, "R_s", nu)
+    Rm = 1e-6 * np.eye(nu) if R_s is None else weight_matrix(R_s, "R_s", nu)
     relax_weight = check_positive(relax_weight, "relax_weight")
     eps = 1e-9 * max(1.0, float(np.abs(Wm).max()))
     Wm = Wm + eps * np.eye(nx)

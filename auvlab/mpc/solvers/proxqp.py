@@ -80,13 +80,7 @@ class ProxQP:
     @staticmethod
     def _key(qp: CondensedQP) -> tuple[int, int, int]:
         """The workspace key of ``qp``: (variables, equality rows, inequality rows)."""
-        n_eq = 0 if qp.A is None else int(qp.A.shape[0])
-        n_in = 0 if qp.G is None else int(qp.G.shape[0])
-        return qp.n, n_eq, n_in
-
-    def has_workspace(self, qp: CondensedQP) -> bool:
-        """Whether a workspace of ``qp``'s size exists (its next solve is warm-started)."""
-        return self._key(qp) in self._workspaces
+        return qp.n, 0 if qp.A is None else int(qp.A.shape[0]), 0 if qp.G is None else len(qp.G)
 
     def is_fresh(self, qp: CondensedQP) -> bool:
         """No workspace of this size yet, since :meth:`reset` (nor one a failure dropped)."""
@@ -116,6 +110,10 @@ class ProxQP:
         st.max_iter = opt.max_iter
         st.max_iter_in = opt.max_iter_in
         st.check_duality_gap = opt.check_duality_gap
+        # ProxSuite's default gap tolerance (1e-4) stopped a fifth of the paper's QPs above
+        # polish_gap (Np = 10), each then polished; at a tenth of polish_gap the median
+        # iterations are unchanged (Np = 10-80) and the polish is left to the rare answer.
+        st.eps_duality_gap_abs = max(0.1 * opt.polish_gap, opt.eps_abs)
         # Trap: at the default 1e-4, a feasible soft-bounded QP with a large exact
         # penalty was declared PRIMAL_INFEASIBLE (3 of 16 test problems).
         st.eps_primal_inf = opt.eps_infeasible
