@@ -7,7 +7,6 @@ import dataclasses
 import json
 import math
 import os
-import time
 
 import numpy as np
 import pytest
@@ -51,30 +50,24 @@ def _broken(sc):
     raise RuntimeError("no solver")
 
 
-def _pid(i):
-    time.sleep(1.0)  # loky looks at a worker's memory at most once a second
-    return os.getpid()
-
-
-def _churn(i):
+def _churn():
     """Build and free 400 MB in small blocks, as a CasADi NLP does: freed, glibc keeps them."""
     blocks = [np.ones(1000) for _ in range(50_000)]
     globals()["_LAST"] = blocks[-1]  # one block on top of the heap: no automatic trim
     del blocks
-    return _pid(i)
 
 
-@pytest.mark.filterwarnings("ignore:A worker stopped while some jobs")  # the unwrapped case
-@pytest.mark.parametrize("wrap", [True, False])
-def test_a_worker_keeps_running_after_a_task_that_freed_much_memory(wrap):
-    """Trimmed (in_worker), the worker of the large task runs more tasks; loky retires it else."""
-    from joblib import Parallel, delayed
+def test_in_worker_hands_the_memory_a_task_freed_back():
+    """What loky's leak guard sees: > its limit held after a large task, < it through in_worker."""
+    from joblib.externals.loky.process_executor import _MAX_MEMORY_LEAK_SIZE as limit
 
-    call = [(mc.in_worker, _churn if i == 2 else _pid, i) for i in range(8)]
-    if not wrap:
-        call = [c[1:] for c in call]
-    pids = Parallel(n_jobs=2)(delayed(c[0])(*c[1:]) for c in call)
-    assert (pids[2] in pids[4:]) is wrap
+    psutil = pytest.importorskip("psutil")  # loky measures with it (it comes with dask)
+    rss = psutil.Process().memory_info
+    before = rss().rss
+    _churn()
+    held = rss().rss - before
+    mc.in_worker(_churn)
+    assert held > limit > rss().rss - before
 
 
 def test_writer_with_stubbed_references(tmp_path):
