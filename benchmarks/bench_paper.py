@@ -3,9 +3,10 @@
 ``paper.run()`` with the default horizons (5, 10, 20, 40) and 240 s each simulates
 4 × 960 closed-loop steps (controller + RK4 plant), in turn; the CLI adds the interpreter start,
 the imports, the five figures and the CSV/JSON files, and by default runs the horizons in
-parallel processes (one per core) — it is timed that way and with ``--jobs 1``. The split
-between the controller (the sum of ``StepInfo.timings["total"]``) and the rest (mostly the RK4
-plant) comes from the same run.
+parallel processes (one per core) — it is timed that way and with ``--jobs 1``, alternately,
+``REPEATS`` times each (the median is reported, with the load average at the start and the end).
+The split between the controller (the sum of ``StepInfo.timings["total"]``) and the rest (mostly
+the RK4 plant) comes from the same run.
 
 Run alone: ``python benchmarks/bench_paper.py [--quick]``.
 """
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -22,6 +24,9 @@ from pathlib import Path
 from typing import Any
 
 import _common as C
+
+REPEATS = 5
+"""CLI runs per variant (one with --quick)."""
 
 
 def _auvlab_cli() -> list[str]:
@@ -68,19 +73,24 @@ def run(quick: bool = False) -> list[C.Section]:
     data["controller_s"] = ctrl_total
 
     env = dict(os.environ, MPLBACKEND="Agg")
+    walls: dict[str, list[float]] = {"default": [], "jobs1": []}
     cli: dict[str, tuple[float, int, str]] = {}
-    for label, jobs in (("default", []), ("jobs1", ["--jobs", "1"])):
-        with tempfile.TemporaryDirectory() as tmp:
-            cmd = [*_auvlab_cli(), "paper", "--out", tmp, "--no-progress", *cli_extra, *jobs]
-            t0 = time.perf_counter()
-            proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
-            shown = " ".join(["auvlab", *cmd[1:]]).replace(tmp, "DIR")
-            cli[label] = (time.perf_counter() - t0, proc.returncode, shown)
-            if proc.returncode != 0:
-                cli[label] = (
-                    *cli[label][:2],
-                    shown + f" — failed:\n\n```\n{proc.stderr[-2000:]}\n```",
-                )
+    load0 = os.getloadavg()[0]
+    for _ in range(1 if quick else REPEATS):
+        for label, jobs in (("default", []), ("jobs1", ["--jobs", "1"])):
+            with tempfile.TemporaryDirectory() as tmp:
+                cmd = [*_auvlab_cli(), "paper", "--out", tmp, "--no-progress", *cli_extra, *jobs]
+                t0 = time.perf_counter()
+                proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
+                walls[label].append(time.perf_counter() - t0)
+                shown = " ".join(["auvlab", *cmd[1:]]).replace(tmp, "DIR")
+                if proc.returncode != 0:
+                    shown += f" — failed:\n\n```\n{proc.stderr[-2000:]}\n```"
+                if label not in cli or proc.returncode != 0:
+                    cli[label] = (0.0, proc.returncode, shown)
+    for label, (_, rc, shown) in cli.items():
+        cli[label] = (statistics.median(walls[label]), rc, shown)
+    load = (load0, os.getloadavg()[0])
     cli_wall, rc, shown = cli["default"]
     cli1_wall, rc1, shown1 = cli["jobs1"]
     t0 = time.perf_counter()
@@ -89,6 +99,8 @@ def run(quick: bool = False) -> list[C.Section]:
     data.update(
         {
             "cli_wall_s": cli_wall,
+            "cli_walls_s": walls,
+            "load_average": load,
             "cli_rc": rc,
             "cli_jobs1_wall_s": cli1_wall,
             "cli_jobs1_rc": rc1,
@@ -110,17 +122,19 @@ def run(quick: bool = False) -> list[C.Section]:
             rows,
         )
         + f"\n\nCLI `{shown}` (MPLBACKEND=Agg, a fresh process; by default the horizons run in "
-        f"parallel, one process per CPU core, {os.cpu_count()} here): **{cli_wall:.1f} s** wall "
-        f"(exit status {rc}). The same with the horizons in turn, `{shown1}`: {cli1_wall:.1f} s "
-        f"(exit status {rc1}). `python -c 'import auvlab.paper'` alone: {import_wall:.2f} s."
+        f"parallel, one process per CPU core, {os.cpu_count()} here): **{cli_wall:.1f} s** wall, "
+        f"the median of {len(walls['default'])} runs (exit status {rc}). The same with the "
+        f"horizons in turn, `{shown1}`: {cli1_wall:.1f} s (exit status {rc1}). Load average "
+        f"{load[0]:.2f} before, {load[1]:.2f} after. `python -c 'import auvlab.paper'` alone: "
+        f"{import_wall:.2f} s."
     )
     sec = C.Section("paper", "The whole `auvlab paper` run", body, data)
     if not quick:
         sec.goals.append(
             (
-                "`auvlab paper` (default horizons) under 10 s end to end",
+                "`auvlab paper` (default horizons and jobs) under 5 s end to end (#19)",
                 f"CLI {cli_wall:.1f} s (--jobs 1: {cli1_wall:.1f} s), paper.run() {wall:.1f} s",
-                cli_wall < 10.0 and rc == 0,
+                cli_wall < 5.0 and rc == 0,
             )
         )
     sec.seconds = time.perf_counter() - t_start
