@@ -23,15 +23,30 @@ ex01_kinematics: ... / ... points
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from collections.abc import Sequence
 from typing import Any
 
 from ._version import __version__
-from .exceptions import AuvlabError
+from .exceptions import AuvlabError, ConfigurationError
 
 __all__ = ["build_parser", "main"]
+
+
+def _require(ok: bool, flag: str, expected: str, got: object) -> None:
+    """Refuse a flag's value: ConfigurationError "FLAG: expected ..., got ..." unless ``ok``."""
+    if not ok:
+        raise ConfigurationError(f"{flag}: expected {expected}, got {got}")
+
+
+def _check_seconds(t_final: float) -> None:
+    _require(math.isfinite(t_final) and t_final > 0, "--t-final", "seconds > 0", f"{t_final:g}")
+
+
+def _check_jobs(jobs: int | None) -> None:
+    _require(jobs is None or jobs >= 1, "--jobs", "an integer >= 1", jobs)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -228,24 +243,19 @@ class _Stopped(BaseException):
 def _paper_scenario(args: argparse.Namespace) -> Any:
     """The scenario of the flags, every value checked (named by its flag) before any run."""
     import dataclasses
-    import math
 
     from . import paper
-    from .exceptions import ConfigurationError
 
     changes: dict[str, Any] = {}
     if args.horizons is not None:
         bad = [n for n in args.horizons if n < 1]
-        if bad:
-            raise ConfigurationError(f"--horizons: expected integers >= 1, got {bad}")
+        _require(not bad, "--horizons", "integers >= 1", bad)
         changes["horizons"] = tuple(args.horizons)
     if args.t_final is not None:
-        if not (math.isfinite(args.t_final) and args.t_final > 0):
-            raise ConfigurationError(f"--t-final: expected seconds > 0, got {args.t_final:g}")
+        _check_seconds(args.t_final)
         changes["t_final"] = args.t_final
     if getattr(args, "nc", None) is not None:
-        if args.nc < 1:
-            raise ConfigurationError(f"--nc: expected an integer >= 1, got {args.nc}")
+        _require(args.nc >= 1, "--nc", "an integer >= 1", args.nc)
         changes["control_horizon"] = args.nc
     if args.q_reading is not None:
         changes["q_reading"] = args.q_reading
@@ -253,19 +263,16 @@ def _paper_scenario(args: argparse.Namespace) -> Any:
         changes["vehicle_variant"] = args.vehicle_variant
     if getattr(args, "current", None) is not None:
         bad = [c for c in args.current if not math.isfinite(c)]
-        if bad:
-            raise ConfigurationError(f"--current: expected finite speeds in m/s, got {bad}")
+        _require(not bad, "--current", "finite speeds in m/s", bad)
         changes["current"] = tuple(args.current)
     if getattr(args, "sensors", None) is not None:
         changes["sensors"] = args.sensors
     if getattr(args, "seed", None) is not None:
-        if args.seed < 0:
-            raise ConfigurationError(f"--seed: expected an integer >= 0, got {args.seed}")
+        _require(args.seed >= 0, "--seed", "an integer >= 0", args.seed)
         changes["seed"] = args.seed
     if getattr(args, "offset_free", False):
         changes["offset_free"] = True
-    if args.jobs is not None and args.jobs < 1:
-        raise ConfigurationError(f"--jobs: expected an integer >= 1, got {args.jobs}")
+    _check_jobs(args.jobs)
     try:
         return dataclasses.replace(paper.PaperScenario(), **changes)
     except ConfigurationError as exc:
@@ -355,18 +362,14 @@ def _add_compare_parser(subparsers: Any) -> None:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    import math
-
     from ._output import OutputLock, check_output_dir
     from .design.compare import run_comparison, write_comparison
-    from .exceptions import ConfigurationError
 
-    if args.t_final is not None and not (math.isfinite(args.t_final) and args.t_final > 0):
-        raise ConfigurationError(f"--t-final: expected seconds > 0, got {args.t_final:g}")
-    if args.current is not None and not all(math.isfinite(c) for c in args.current):
-        raise ConfigurationError(f"--current: expected finite speeds in m/s, got {args.current}")
-    if args.jobs is not None and args.jobs < 1:
-        raise ConfigurationError(f"--jobs: expected an integer >= 1, got {args.jobs}")
+    if args.t_final is not None:
+        _check_seconds(args.t_final)
+    finite = args.current is None or all(math.isfinite(c) for c in args.current)
+    _require(finite, "--current", "finite speeds in m/s", args.current)
+    _check_jobs(args.jobs)
     out = check_output_dir(args.out, "--out")
     with OutputLock(out, "--out"):
         comp = run_comparison(
@@ -425,22 +428,14 @@ def _add_montecarlo_parser(subparsers: Any) -> None:
 
 
 def _cmd_montecarlo(args: argparse.Namespace) -> int:
-    import math
-
     from ._output import OutputLock, check_output_dir
     from .design.montecarlo import run_monte_carlo, write_monte_carlo
-    from .exceptions import ConfigurationError
 
-    if args.runs < 1:
-        raise ConfigurationError(f"--runs: expected an integer >= 1, got {args.runs}")
-    if args.jobs is not None and args.jobs < 1:
-        raise ConfigurationError(f"--jobs: expected an integer >= 1, got {args.jobs}")
-    if not (math.isfinite(args.t_final) and args.t_final > 0):
-        raise ConfigurationError(f"--t-final: expected seconds > 0, got {args.t_final:g}")
-    if args.seed < 0:
-        raise ConfigurationError(f"--seed: expected an integer >= 0, got {args.seed}")
-    if args.first_run < 0:
-        raise ConfigurationError(f"--first-run: expected an integer >= 0, got {args.first_run}")
+    _require(args.runs >= 1, "--runs", "an integer >= 1", args.runs)
+    _check_jobs(args.jobs)
+    _check_seconds(args.t_final)
+    _require(args.seed >= 0, "--seed", "an integer >= 0", args.seed)
+    _require(args.first_run >= 0, "--first-run", "an integer >= 0", args.first_run)
     out = check_output_dir(args.out, "--out")
     with OutputLock(out, "--out"):
         result = run_monte_carlo(

@@ -72,7 +72,6 @@ from .vehicles.npsauv import NPSAUV
 
 if TYPE_CHECKING:
     from multiprocessing.connection import Connection
-    from multiprocessing.context import ForkServerContext, SpawnContext
 
 __all__ = [
     "PAPER_Q",
@@ -657,22 +656,15 @@ def _run_parallel(
 
     One process and one pipe per horizon (no pool, no shared queues or semaphores), so that an
     interrupt (KeyboardInterrupt, or the SIGTERM handler of ``auvlab paper``) can stop them at
-    once: whatever ends this function terminates the workers still running, waits for them, and
-    stops the fork server, leaving no process behind. A worker whose parent disappears exits by
-    itself (it watches its parent pid).
+    once: whatever ends this function terminates the workers still running and waits for them,
+    leaving no process behind. A worker whose parent disappears exits by itself.
     """
     import multiprocessing
     import sys
     import time
     from multiprocessing.connection import wait
 
-    method = _start_method()
-    ctx = cast("ForkServerContext | SpawnContext", multiprocessing.get_context(method))
-    if method == "forkserver":
-        # the server imports auvlab once and every worker is forked from it, instead of each
-        # worker importing numpy, scipy, the solvers and auvlab again (the server is stopped
-        # at the end of every run, so each run starts a fresh one with this preload)
-        cast("ForkServerContext", ctx).set_forkserver_preload(["auvlab.paper"])
+    ctx: Any = multiprocessing.get_context(_start_method())
     pending = sorted(scenario.horizons, reverse=True)
     running: dict[Any, tuple[int, Any, Any]] = {}  # result connection -> (Np, process, alive)
     out: dict[int, tuple[ClosedLoopResult, dict[str, Any]]] = {}
@@ -716,31 +708,27 @@ def _run_parallel(
                         f"Np = {Np}: done after {time.perf_counter() - t0:.1f} s", file=sys.stderr
                     )
     finally:
-        _stop_workers(running, method)
+        _stop_workers(running)
     return out
 
 
 def _start_method() -> str:
-    """The start method of the workers: fork on Linux in a single-threaded caller, else forkserver.
+    """The start method of the workers: fork on Linux in a single-threaded caller, else spawn.
 
-    A forked worker starts at once with everything imported; the fork server first imports
-    auvlab again (about half a second, on the critical path of ``auvlab paper``). Fork is kept
-    for a single-threaded caller (a notebook kernel or a GUI runs threads that may hold locks)
-    and for Linux (macOS system libraries are not fork-safe); OpenBLAS's own idle threads stop
-    and restart across a fork (its ``pthread_atfork`` handlers).
+    A forked worker starts at once with everything imported (a spawned one, or one from a fork
+    server, imports auvlab again: about half a second on the critical path of ``auvlab
+    paper``). Fork is kept for a single-threaded caller (a notebook kernel or a GUI runs threads
+    that may hold locks) and for Linux (macOS system libraries are not fork-safe); OpenBLAS's
+    own idle threads stop and restart across a fork (its ``pthread_atfork`` handlers).
     """
-    import multiprocessing
     import sys
     import threading
 
-    starts = multiprocessing.get_all_start_methods()
-    if sys.platform.startswith("linux") and "fork" in starts and threading.active_count() == 1:
-        return "fork"
-    return "forkserver" if "forkserver" in starts else "spawn"
+    return "fork" if sys.platform == "linux" and threading.active_count() == 1 else "spawn"
 
 
-def _stop_workers(running: dict[Any, tuple[int, Any, Any]], method: str) -> None:
-    """Terminate and reap the workers still running, then stop the fork server."""
+def _stop_workers(running: dict[Any, tuple[int, Any, Any]]) -> None:
+    """Terminate and reap the workers still running."""
     for conn, (_, proc, alive_w) in running.items():
         if proc.is_alive():
             proc.terminate()
@@ -752,28 +740,12 @@ def _stop_workers(running: dict[Any, tuple[int, Any, Any]], method: str) -> None
             proc.kill()
             proc.join()
     running.clear()
-    if method == "forkserver":
-        from multiprocessing import forkserver
-
-        server = forkserver._forkserver  # CPython internals, not in the stubs:
-        if server._forkserver_pid is not None:  # type: ignore[attr-defined]
-            server._stop()  # type: ignore[attr-defined]
 
 
 def _die_with_parent() -> None:
-    """Linux: SIGKILL this process when its parent dies; drop the fork server's liveness fd."""
+    """Linux: SIGKILL this process when its parent dies."""
     import signal
 
-    try:
-        from multiprocessing import forkserver
-
-        server = forkserver._forkserver  # CPython internals, not in the stubs:
-        fd = server._forkserver_alive_fd  # type: ignore[attr-defined]
-        if fd is not None:
-            os.close(fd)
-            server._forkserver_alive_fd = None  # type: ignore[attr-defined]
-    except (ImportError, AttributeError, OSError):  # pragma: no cover - other platforms
-        pass
     try:
         import ctypes
 
@@ -791,9 +763,7 @@ def _worker(
     The worker ends when its parent process does, however that ends (SIGKILL included):
 
     * on Linux, ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel kill it when its parent
-      dies. With the fork server the parent is the server, which exits once no process holds
-      its liveness pipe: the worker closes its own copy of that pipe (it starts no processes),
-      so the server goes with the main process and the worker with the server;
+      dies;
     * elsewhere, a thread waits for EOF on ``alive``, a pipe whose only writer is the main
       process (it needs the interpreter lock to act, which a long computation can hold).
     """

@@ -383,7 +383,7 @@ def test_signal_stops_the_workers_and_leaves_nothing(signum, status, tmp_path):
 @pytest.mark.skipif(not POSIX_PROC, reason="needs /proc to record the children by pid")
 @pytest.mark.timeout(300)
 def test_sigkill_of_the_cli_takes_its_workers_along(tmp_path):
-    """SIGKILL cannot be handled; the workers and the fork server still end within seconds.
+    """SIGKILL cannot be handled; the workers still end within seconds.
 
     The run would take minutes (20,000 s simulated at Np = 20 and 40): a worker that outlived
     its parent by more than the time to start up would be simulating for nobody.

@@ -165,7 +165,7 @@ def test_parallel_horizons_give_the_same_results_as_sequential():
     seq = paper.run(horizons=(10, 5, 20), t_final=4.0, jobs=1)
     par = paper.run(horizons=(10, 5, 20), t_final=4.0, jobs=2)
     assert list(par.results) == [10, 5, 20]  # in the scenario's order, not completion order
-    stop = threading.Event()  # a second thread: the workers come from the fork server instead
+    stop = threading.Event()  # a second thread: the workers are spawned instead of forked
     waiter = threading.Thread(target=stop.wait)
     waiter.start()
     try:
