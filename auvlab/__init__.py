@@ -14,7 +14,7 @@ from importlib import import_module as _import_module
 from importlib.util import spec_from_loader as _spec_from_loader
 from typing import TYPE_CHECKING, Any
 
-from . import discretization, exceptions, jacobians, linearization, paper
+from . import discretization, exceptions, linearization, paper
 from ._version import __version__
 from .conventions import (
     INPUT_UNITS,
@@ -48,9 +48,8 @@ from .exceptions import (
     SolverError,
     UnitError,
 )
-from .jacobians import jacobian
 from .kinematics import euler_rate_matrix, kinematics_jacobian, rotation_zyx, skew, wrap_to_pi
-from .linearization import AffineModel, linearize
+from .linearization import AffineModel, jacobian, linearize
 from .model import auv_nlsys, trim
 from .mpc import (
     CondensedQP,
@@ -99,15 +98,16 @@ if TYPE_CHECKING:
     from importlib.machinery import ModuleSpec
     from types import ModuleType
 
-    from . import estimation, grading, plotting
+    from . import design, estimation, grading, nonlinear, plotting
 
 # Old module paths. The renamed modules (``auvlab.linearize`` is now the function) are the same
 # module objects under their old names; the flat QP/MPC modules that became auvlab.mpc are loaded
 # on first import as modules re-exporting their new home's names (a DeprecationWarning where no
 # course material imports them any more).
 for _old, _new in (("linearize", linearization), ("discretize", discretization),
-                   ("jacobian", jacobians)):  # fmt: skip
+                   ("jacobian", linearization), ("jacobians", linearization)):  # fmt: skip
     _sys.modules.setdefault(f"{__name__}.{_old}", _new)
+    globals().setdefault(_old, _new)  # auvlab.jacobians, a module attribute (the rest: functions)
 _MOVED = {
     "qp": "mpc",
     "qp_solver": "mpc.solvers",
@@ -144,8 +144,8 @@ _sys.meta_path.append(_MovedModules())
 
 
 def __getattr__(name: str) -> Any:
-    """``auvlab.plotting``, ``.grading`` (matplotlib, pytest), ``.estimation``: on first use."""
-    if name in ("plotting", "grading", "estimation"):
+    """``auvlab.plotting``, ``.grading``, ``.estimation``, ``.design``, ``.nonlinear``: on use."""
+    if name in ("plotting", "grading", "estimation", "design", "nonlinear"):
         return _import_module(f".{name}", __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
@@ -190,6 +190,7 @@ __all__ = [
     "build_condensed_qp",
     "crossflow_forces",
     "current_plant",
+    "design",
     "discretize",
     "estimation",
     "euler_discretize",
@@ -207,6 +208,7 @@ __all__ = [
     "kinematics_jacobian",
     "linearize",
     "mass_matrix",
+    "nonlinear",
     "one_blas_thread",
     "paper",
     "planned_inputs",

@@ -39,15 +39,20 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validation import (
-    as_array,
-    as_matrix,
     as_vector,
+    bound_vector,
     check_choice,
     check_horizons,
+    check_indices,
+    check_order,
     check_positive,
     check_radians,
     check_work_size,
+    weight_array,
+    weight_matrix,
+    weight_size,
 )
+from ..conventions import name_index
 from ..exceptions import ConfigurationError, InfeasibleError, NonFiniteError
 
 __all__ = [
@@ -205,10 +210,7 @@ class MPCProblem:
             raise ConfigurationError(f"P: expected 'Q', 'dare', 'lqr' or an array, got {P!r}")
         if not isinstance(soft, (bool, np.bool_)):
             raise ConfigurationError(f"soft: expected True or False, got {soft!r}")
-        q_arr = weight_array(Q, "Q")
-        r_arr = weight_array(R, "R")
-        nx = int(q_arr.shape[0]) if q_arr.ndim >= 1 else 1
-        nu = int(r_arr.shape[0]) if r_arr.ndim >= 1 else 1
+        nx, nu = weight_size(Q, "Q"), weight_size(R, "R")
         Qm = weight_matrix(Q, "Q", nx)
         Rm = weight_matrix(R, "R", nu)
         n_var = Nc * nu
@@ -287,102 +289,7 @@ def state_indices(state_index: Sequence[int], nx: int) -> NDArray[np.intp]:
                 f"state_index: expected integer indices in [0, {nx}), got {i!r} (LinearMPC "
                 "numbers its states; bounds by name are MPCController's state_bounds)"
             )
-    idx = np.asarray(state_index, dtype=int).reshape(-1)
-    if np.any((idx < 0) | (idx >= nx)) or np.unique(idx).size != idx.size:
-        raise ConfigurationError(
-            f"state_index: expected distinct indices in [0, {nx}), got {idx.tolist()}"
-        )
-    return idx
-
-
-def weight_array(value: ArrayLike | Mapping[str, float] | None, name: str) -> Array:
-    """``value`` as a float array, or a clear error for None, a dict, text or complex."""
-    if value is None:
-        raise ConfigurationError(
-            f"{name}: expected weights (a vector of diagonal weights or a matrix), got None"
-        )
-    if isinstance(value, Mapping):
-        raise ConfigurationError(
-            f"{name}: expected a vector or matrix of weights, got a dict (weights by name are "
-            "for MPCController, whose states and inputs have names)"
-        )
-    return as_array(value, name, finite=False)
-
-
-def weight_matrix(value: ArrayLike, name: str, size: int) -> Array:
-    """A (size, size) symmetric positive semidefinite weight from a vector or a matrix.
-
-    Parameters
-    ----------
-    value : (size,) or (size, size) array_like
-        Diagonal weights, or a full symmetric matrix.
-    name : str
-        Argument name for error messages.
-    size : int
-        Expected dimension.
-
-    Returns
-    -------
-    (size, size) ndarray
-
-    Raises
-    ------
-    ConfigurationError
-        A negative diagonal weight, an asymmetric matrix or a negative eigenvalue.
-    DimensionError
-        Wrong shape.
-    """
-    arr = weight_array(value, name)
-    if arr.ndim <= 1:
-        w = as_vector(value, name, size)
-        if np.any(w < 0):
-            i = int(np.flatnonzero(w < 0)[0])
-            raise ConfigurationError(
-                f"{name}: expected non-negative weights (PSD), got {w[i]:g} at index {i}"
-            )
-        return np.diag(w)
-    mat = as_matrix(value, name, (size, size))
-    if not np.allclose(mat, mat.T, rtol=1e-10, atol=1e-12 * max(1.0, np.abs(mat).max())):
-        raise ConfigurationError(f"{name}: expected a symmetric matrix, got an asymmetric one")
-    mat = 0.5 * (mat + mat.T)
-    lam = float(np.linalg.eigvalsh(mat).min()) if size else 0.0
-    if lam < -1e-10 * max(1.0, np.abs(mat).max()):
-        raise ConfigurationError(
-            f"{name}: expected a positive semidefinite matrix, got smallest eigenvalue {lam:.3g}"
-        )
-    return mat
-
-
-def bound_vector(value: ArrayLike | None, name: str, size: int, default: float) -> Array:
-    """A (size,) bound vector: None -> ``default`` everywhere, a scalar is broadcast, ±inf allowed.
-
-    Raises
-    ------
-    ConfigurationError
-        A NaN entry.
-    DimensionError
-        Wrong length.
-    """
-    if value is None:
-        return np.full(size, default)
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        arr = np.full(size, float(arr))
-    vec = as_vector(arr, name, size, finite=False)
-    if np.any(np.isnan(vec)):
-        raise ConfigurationError(f"{name}: expected numbers or ±inf, got NaN")
-    return vec
-
-
-def check_order(lo: Array, hi: Array, lo_name: str, hi_name: str) -> None:
-    """Raise :class:`~auvlab.exceptions.InfeasibleError` if some ``lo[i] > hi[i]``."""
-    bad = np.flatnonzero(lo > hi)
-    if bad.size:
-        i = int(bad[0])
-        raise InfeasibleError(
-            f"{lo_name}/{hi_name}: expected {lo_name} <= {hi_name}, got {lo_name}[{i}] = "
-            f"{lo[i]:g} > {hi_name}[{i}] = {hi[i]:g}"
-        )
+    return check_indices(state_index, nx, "state_index")
 
 
 def named_weights(
@@ -400,16 +307,13 @@ def named_weights(
     if isinstance(value, Mapping):
         vec = np.zeros(len(names))
         for key, w in value.items():
-            if key not in names:
-                raise ConfigurationError(
-                    f"{what}: unknown name {key!r}; expected one of {list(names)}"
-                )
+            i = name_index(key, names, what)
             label = f"{what}[{key!r}]"
             if isinstance(w, (bool, np.bool_)) or not isinstance(w, numbers.Real):
                 raise ConfigurationError(f"{label}: expected a real weight, got {w!r}")
             if not np.isfinite(w):
                 raise NonFiniteError(f"{label}: expected a finite weight, got {w}")
-            vec[list(names).index(key)] = float(w)
+            vec[i] = float(w)
         return vec
     return value
 
@@ -488,8 +392,7 @@ def bounds_by_name(
     if not isinstance(spec, Mapping):
         raise ConfigurationError(f"{what}: expected a dict {{name: (lo, hi)}}, got {spec!r}")
     for key, val in spec.items():
-        if key not in names:
-            raise ConfigurationError(f"{what}: unknown name {key!r}; expected one of {list(names)}")
+        i = name_index(key, names, what)
         if not symmetric_scalar and np.ndim(val) == 0:  # type: ignore[arg-type]
             raise ConfigurationError(f"{what}[{key!r}]: expected a (lo, hi) pair, got {val!r}")
         label = f"{what}[{key!r}]"
@@ -508,6 +411,5 @@ def bounds_by_name(
             )
         if not symmetric_scalar and not a <= b:
             raise InfeasibleError(f"{label}: expected a pair (lo, hi) with lo <= hi, got {val!r}")
-        i = list(names).index(key)
         lo[i], hi[i] = a, b
     return lo, hi
