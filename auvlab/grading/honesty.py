@@ -205,11 +205,17 @@ def import_problems(student_file: str | os.PathLike[str], table: dict[str, str])
     return problems
 
 
+def _run_problems(report: GradeReport, *, collected: bool = False) -> list[str]:
+    """The grader's own problems in a run, and (``collected``) a run that collected no test."""
+    problems = [f"grading problem: {p}" for p in report.problems]
+    if collected and not report.tests:
+        problems.append("no graded tests collected")
+    return problems
+
+
 def reference_problems(report: GradeReport) -> list[str]:
     """The reference must pass every test, each with declared points."""
-    problems = [f"grading problem: {p}" for p in report.problems]
-    if not report.tests:
-        problems.append("no graded tests collected")
+    problems = _run_problems(report, collected=True)
     for t in report.tests:
         if t.status != "passed":
             problems.append(f"reference {t.status} {t.name}: {t.message}")
@@ -222,9 +228,7 @@ def reference_problems(report: GradeReport) -> list[str]:
 
 def untouched_problems(report: GradeReport) -> list[str]:
     """The untouched stub must score 0 with every test "not attempted"."""
-    problems = [f"grading problem: {p}" for p in report.problems]
-    if not report.tests:
-        problems.append("no graded tests collected")
+    problems = _run_problems(report, collected=True)
     if report.score != 0:
         problems.append(f"the untouched stub scores {report.score:g}, expected 0")
     for t in report.tests:
@@ -235,7 +239,7 @@ def untouched_problems(report: GradeReport) -> list[str]:
 
 def mutant_problems(mutant: Mutant, report: GradeReport) -> list[str]:
     """A mutant must lose points on "failed" tests whose messages say what is wrong."""
-    problems = [f"grading problem: {p}" for p in report.problems]
+    problems = _run_problems(report)
     if report.score >= report.max_score:
         problems.append(f"mutant {mutant.name} scores full marks: no test catches it")
     for t in report.tests:

@@ -227,11 +227,7 @@ def zygote_main(fd: int, preload: list[str]) -> None:
     templates: dict[str, tuple[socket.socket, int]] = {}
     owner: dict[int, str] = {}
     while True:
-        try:
-            msg, fds = _recv_with_fds(sock)
-        except (EOFError, OSError):
-            sweep_children()
-            os._exit(0)
+        msg, fds = _next_request(sock)
         op = msg.get("op")
         if op == "spawn":
             cfg = msg["config"]
@@ -306,11 +302,7 @@ def _start_template(
 def _template_loop(sock: socket.socket) -> None:
     """Fork a worker per spawn request; end a worker and all below it per kill request."""
     while True:
-        try:
-            msg, fds = _recv_with_fds(sock)
-        except (EOFError, OSError):
-            sweep_children()
-            os._exit(0)
+        msg, fds = _next_request(sock)
         op = msg.get("op")
         if op == "spawn":
             pid = os.fork()
@@ -342,6 +334,15 @@ def _last_words(config: dict[str, Any]) -> None:
             traceback.print_exc(file=fh)
     except OSError:
         pass
+
+
+def _next_request(sock: socket.socket) -> tuple[dict[str, Any], list[int]]:
+    """The next request of the grader; when the grader has gone, end every child and exit."""
+    try:
+        return _recv_with_fds(sock)
+    except (EOFError, OSError):
+        sweep_children()
+        os._exit(0)
 
 
 def _recv_with_fds(sock: socket.socket) -> tuple[dict[str, Any], list[int]]:
