@@ -172,3 +172,20 @@ def test_estimator_in_a_current_recovers_state_and_bias(rng):
         x_end, u0
     )
     assert est.d_hat[0] == pytest.approx(miss[auv.StateIdx.U], rel=0.1)
+
+
+def test_disturbance_model_rows_and_inputs_by_name():
+    # no disturbance rows is the plain estimator's model (the EKF without d of notebook 10)
+    plain = DisturbanceModel(rows=())
+    assert (plain.nd, plain.n, plain.E.shape) == (0, 12, (12, 0))
+    model = DisturbanceModel(rows=["w", "u"], inputs="n")
+    assert model.rows == ("w", "u") and model.inputs == ("n",)
+    np.testing.assert_array_equal(np.flatnonzero(model.E.T), [8, 18])  # w (index 8), u (6) + 12
+    for kwargs, needle in [
+        ({"rows": ["theta"]}, "rows: unknown name 'theta'"),
+        ({"rows": ["u", "u"]}, "rows: names must be distinct"),
+        ({"inputs": ["n", "rudder"]}, "inputs: unknown name 'rudder'"),
+        ({"inputs": ["n", "n"]}, "inputs: names must be distinct"),
+    ]:
+        with pytest.raises(auv.ConfigurationError, match=needle):
+            DisturbanceModel(**kwargs)

@@ -128,7 +128,10 @@ class DisturbanceModel:
         inputs: Sequence[str] = ("n", "delta_s"),
     ) -> None:
         self.vehicle = check_vehicle(vehicle)
-        self.rows = rows = tuple(_NU_ROWS[i] for i in name_indices(rows, _NU_ROWS, "rows"))
+        rows = tuple(rows)  # () is a model without disturbance states
+        self.rows = rows = (
+            tuple(_NU_ROWS[i] for i in name_indices(rows, _NU_ROWS, "rows")) if rows else ()
+        )
         self.inputs = tuple(INPUTS[i] for i in name_indices(inputs, INPUTS, "inputs"))
         self.nd = len(rows)
         self.n = N_STATES + self.nd
