@@ -142,12 +142,7 @@ def sweep_children(first: int | None = None, rounds: int = 500) -> list[int]:
                 return killed
             time.sleep(0.001)
             continue
-        for sig in (signal.SIGSTOP, signal.SIGKILL):
-            for pid in pids:
-                try:
-                    os.kill(pid, sig)
-                except (ProcessLookupError, PermissionError):
-                    pass
+        _stop_and_kill(pids)
         killed += pids
         for pid in pids:
             try:
@@ -157,17 +152,22 @@ def sweep_children(first: int | None = None, rounds: int = 500) -> list[int]:
     return killed
 
 
+def _stop_and_kill(pids: list[int]) -> None:
+    """SIGSTOP every pid first (none can fork or signal the others meanwhile), then SIGKILL."""
+    for sig in (signal.SIGSTOP, signal.SIGKILL):
+        for pid in pids:
+            try:
+                os.kill(pid, sig)
+            except (ProcessLookupError, PermissionError):
+                pass
+
+
 def sweep_pids(pids: list[int], rounds: int = 200) -> None:
     """Stop and kill ``pids`` (children of this process) and whatever they leave behind."""
     known = set(pids)
     for _ in range(rounds):
         alive = [p for p in known if _exists(p)]
-        for sig in (signal.SIGSTOP, signal.SIGKILL):
-            for pid in alive:
-                try:
-                    os.kill(pid, sig)
-                except (ProcessLookupError, PermissionError):
-                    pass
+        _stop_and_kill(alive)
         for pid in alive:
             try:
                 os.waitpid(pid, 0)
