@@ -24,6 +24,7 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.linalg
 from numpy.typing import ArrayLike
 
 from .._fast import FastModel
@@ -39,7 +40,7 @@ from ..discretization import discretize
 from ..dynamics import check_vehicle
 from ..exceptions import ConfigurationError
 from ..kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
-from ..prediction import state_prediction
+from ..prediction import move_prediction, state_prediction
 from ..vehicles.npsauv import NPSAUV
 from .horizon import RecedingHorizon
 from .info import MPCConfig, StepInfo
@@ -97,6 +98,38 @@ class _Controller:
         self._threads: BlasThreads | None = None
         p = horizon.problem
         self.Np, self.Nc, self.nx, self.nu = p.Np, p.Nc, p.nx, p.nu
+
+    def step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
+        """One receding-horizon step: the input to apply on [t_k, t_k + dt).
+
+        Parameters
+        ----------
+        x : (nx,) array_like
+            Measured state x_k ((12,) for :class:`MPCController`).
+        u_prev : (nu,) array_like
+            The input applied on the previous interval, u_{k−1} (all five inputs for
+            :class:`MPCController`).
+
+        Returns
+        -------
+        u : ndarray
+            The input to apply: ``u_prev`` with the controlled inputs moved by Δu_0 (always
+            within the hard input and rate limits).
+        info : StepInfo
+
+        Notes
+        -----
+        The step runs with ``blas_threads`` BLAS threads (default 1) and restores the caller's
+        count when it returns (:class:`~auvlab.mpc.threads.BlasThreads`).
+        """
+        if self.blas_threads is None:
+            return self._step(x, u_prev)
+        with self._blas():
+            return self._step(x, u_prev)
+
+    def _step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
+        """:meth:`step` without the thread limit (each controller's own)."""
+        raise NotImplementedError
 
     def _blas(self) -> BlasThreads:
         """The thread limit of this controller (made once, rebuilt if ``blas_threads`` changed)."""
@@ -253,20 +286,6 @@ class LinearMPC(_Controller):
             )  # fmt: skip
             self._target_ref = ref.copy()
         return self.target
-
-    def step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
-        """One receding-horizon step from state ``x`` (nx,) and last input ``u_prev`` (nu,).
-
-        Returns
-        -------
-        u : (nu,) ndarray
-            Input to apply, ``u_prev + Δu_0``.
-        info : StepInfo
-        """
-        if self.blas_threads is None:
-            return self._step(x, u_prev)
-        with self._blas():
-            return self._step(x, u_prev)
 
     def _step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
         """:meth:`step` without the thread limit."""
@@ -464,6 +483,7 @@ class MPCController(_Controller):
         self.tracked = tuple(tracked)
         self.disturbance = np.zeros(N_STATES)
         """E d̂ (12,): acceleration biases added to the prediction's drift."""
+        self._van_loan = np.zeros((N_STATES + len(inputs) + 1,) * 2)  # [[A, B, d], [0, 0, 0]]
         self.tracker: SteadyStateTracker | None = None
         self.target: SteadyStateTarget | None = None
         if problem.terminal == "lqr":
@@ -545,33 +565,6 @@ class MPCController(_Controller):
         check_pitch(ref[StateIdx.THETA], "x_ref['theta']")
         self.horizon.set_reference(ref)
 
-    def step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
-        """One MPC sample: the input to apply on [t_k, t_k + dt).
-
-        Parameters
-        ----------
-        x : (12,) array_like
-            Measured state x_k.
-        u_prev : (5,) array_like
-            The input applied on the previous interval, u_{k−1}.
-
-        Returns
-        -------
-        u : (5,) ndarray
-            u_{k−1} with the controlled inputs moved by Δu_0; always within the hard input and
-            rate limits.
-        info : StepInfo
-
-        Notes
-        -----
-        The step runs with ``blas_threads`` BLAS threads (default 1) and restores the caller's
-        count when it returns (:class:`~auvlab.mpc.threads.BlasThreads`).
-        """
-        if self.blas_threads is None:
-            return self._step(x, u_prev)
-        with self._blas():
-            return self._step(x, u_prev)
-
     def _step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
         """:meth:`step` without the thread limit."""
         t0 = time.perf_counter()
@@ -587,10 +580,16 @@ class MPCController(_Controller):
         if self.disturbance.any():
             drift = drift + self.disturbance
         t1 = time.perf_counter()
-        disc = discretize(A, B, self.dt, drift)
+        # discretize(A, B, dt, drift) without re-validating: one expm of the Van Loan matrix
+        nx, M = N_STATES, self._van_loan
+        M[:nx, :nx], M[:nx, nx:-1], M[:nx, -1] = A, B, drift
+        E = scipy.linalg.expm(M * self.dt)
+        if not np.isfinite(E).all():
+            discretize(A, B, self.dt, drift)  # raises, naming dt and the largest |A|
+        F, G = E[:nx, :nx], E[:nx, nx:-1]
         t2 = time.perf_counter()
-        pred = state_prediction(disc.F, disc.G, self.Np, self.Nc, disc.h)
-        X_free = (pred.c.reshape(self.Np, N_STATES) + xv).reshape(-1)  # x_k + X̃, no tiling
+        Sdu, c = move_prediction(F, G, E[:nx, -1], self.Np, self.Nc)
+        X_free = (c.reshape(self.Np, N_STATES) + xv).reshape(-1)  # x_k + X̃, no tiling
         target = None
         if self.tracker is not None:
             self.target = self.tracker.update(self.x_ref, self.disturbance, up)
@@ -600,10 +599,10 @@ class MPCController(_Controller):
         # a time-invariant (F, G) over the horizon: S is block-Toeplitz
         u_sel, info = self.horizon.solve(
             X_free,
-            pred.Sdu,
+            Sdu,
             up[self.input_indices],
-            disc.F,
-            disc.G,
+            F,
+            G,
             timings,
             target=target,
             toeplitz=True,
