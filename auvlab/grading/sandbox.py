@@ -142,12 +142,7 @@ def sweep_children(first: int | None = None, rounds: int = 500) -> list[int]:
                 return killed
             time.sleep(0.001)
             continue
-        for sig in (signal.SIGSTOP, signal.SIGKILL):
-            for pid in pids:
-                try:
-                    os.kill(pid, sig)
-                except (ProcessLookupError, PermissionError):
-                    pass
+        _stop_and_kill(pids)
         killed += pids
         for pid in pids:
             try:
@@ -157,17 +152,22 @@ def sweep_children(first: int | None = None, rounds: int = 500) -> list[int]:
     return killed
 
 
+def _stop_and_kill(pids: list[int]) -> None:
+    """SIGSTOP every pid first (none can fork or signal the others meanwhile), then SIGKILL."""
+    for sig in (signal.SIGSTOP, signal.SIGKILL):
+        for pid in pids:
+            try:
+                os.kill(pid, sig)
+            except (ProcessLookupError, PermissionError):
+                pass
+
+
 def sweep_pids(pids: list[int], rounds: int = 200) -> None:
     """Stop and kill ``pids`` (children of this process) and whatever they leave behind."""
     known = set(pids)
     for _ in range(rounds):
         alive = [p for p in known if _exists(p)]
-        for sig in (signal.SIGSTOP, signal.SIGKILL):
-            for pid in alive:
-                try:
-                    os.kill(pid, sig)
-                except (ProcessLookupError, PermissionError):
-                    pass
+        _stop_and_kill(alive)
         for pid in alive:
             try:
                 os.waitpid(pid, 0)
@@ -227,11 +227,7 @@ def zygote_main(fd: int, preload: list[str]) -> None:
     templates: dict[str, tuple[socket.socket, int]] = {}
     owner: dict[int, str] = {}
     while True:
-        try:
-            msg, fds = _recv_with_fds(sock)
-        except (EOFError, OSError):
-            sweep_children()
-            os._exit(0)
+        msg, fds = _next_request(sock)
         op = msg.get("op")
         if op == "spawn":
             cfg = msg["config"]
@@ -306,11 +302,7 @@ def _start_template(
 def _template_loop(sock: socket.socket) -> None:
     """Fork a worker per spawn request; end a worker and all below it per kill request."""
     while True:
-        try:
-            msg, fds = _recv_with_fds(sock)
-        except (EOFError, OSError):
-            sweep_children()
-            os._exit(0)
+        msg, fds = _next_request(sock)
         op = msg.get("op")
         if op == "spawn":
             pid = os.fork()
@@ -342,6 +334,15 @@ def _last_words(config: dict[str, Any]) -> None:
             traceback.print_exc(file=fh)
     except OSError:
         pass
+
+
+def _next_request(sock: socket.socket) -> tuple[dict[str, Any], list[int]]:
+    """The next request of the grader; when the grader has gone, end every child and exit."""
+    try:
+        return _recv_with_fds(sock)
+    except (EOFError, OSError):
+        sweep_children()
+        os._exit(0)
 
 
 def _recv_with_fds(sock: socket.socket) -> tuple[dict[str, Any], list[int]]:
