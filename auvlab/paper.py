@@ -676,7 +676,9 @@ def _run_parallel(
                 recv, send = ctx.Pipe(duplex=False)
                 alive_r, alive_w = ctx.Pipe(duplex=False)  # EOF in the worker: we are gone
                 proc = ctx.Process(
-                    target=_worker, args=(send, alive_r, scenario, Np, x0, u0), daemon=True
+                    target=_worker,
+                    args=(send, alive_r, os.getpid(), scenario, Np, x0, u0),
+                    daemon=True,
                 )
                 proc.start()
                 send.close()
@@ -742,8 +744,11 @@ def _stop_workers(running: dict[Any, tuple[int, Any, Any]]) -> None:
     running.clear()
 
 
-def _die_with_parent() -> None:
-    """Linux: SIGKILL this process when its parent dies."""
+def _die_with_parent(parent: int) -> None:
+    """Linux: SIGKILL this process when its parent (pid ``parent``) dies.
+
+    A parent that died between the fork and the request is seen as a changed ``os.getppid()``.
+    """
     import signal
 
     try:
@@ -752,11 +757,19 @@ def _die_with_parent() -> None:
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
     except (OSError, AttributeError):  # pragma: no cover - not Linux
-        pass
+        return
+    if os.getppid() != parent:
+        os._exit(1)
 
 
 def _worker(
-    conn: Any, alive: Any, scenario: PaperScenario, Np: int, x0: np.ndarray, u0: np.ndarray
+    conn: Any,
+    alive: Any,
+    parent: int,
+    scenario: PaperScenario,
+    Np: int,
+    x0: np.ndarray,
+    u0: np.ndarray,
 ) -> None:
     """One horizon in a worker process; sends ("ok", result) or ("error", exception).
 
@@ -772,7 +785,7 @@ def _worker(
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides; it terminates us
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not a forked parent's handler
-    _die_with_parent()
+    _die_with_parent(parent)
 
     def watch() -> None:
         try:
@@ -859,7 +872,7 @@ def _write_files(paper_run: PaperRun, out: Path) -> list[Path]:
     child = None
     if _start_method() == "fork":
         ctx = multiprocessing.get_context("fork")
-        child = ctx.Process(target=_write_share, args=(runs, out, stems[:2], csvs, True))
+        child = ctx.Process(target=_write_share, args=(runs, out, stems[:2], csvs, os.getpid()))
         child.start()
     try:
         _write_share(runs, out, stems[2:], {})
@@ -884,15 +897,15 @@ def _write_share(
     out: Path,
     stems: list[str],
     csvs: dict[Path, ClosedLoopResult],
-    forked: bool = False,
+    parent: int | None = None,
 ) -> None:
     """Figures ``stems`` of ``runs`` (PNG, 120 dpi) and the trajectories ``csvs`` into ``out``."""
-    if forked:  # the parent decides (it terminates us); no handler inherited from it
+    if parent is not None:  # forked: the parent decides (it terminates us), not its handlers
         import signal
 
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        _die_with_parent()
+        _die_with_parent(parent)
     import matplotlib.pyplot as plt
 
     from .plotting import PAPER_FIGURES

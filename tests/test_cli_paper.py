@@ -416,3 +416,21 @@ def test_sigkill_of_the_cli_takes_its_workers_along(tmp_path):
             proc.wait()
     assert _wait_gone(children, timeout=45.0) == set(), "processes outlived the killed CLI"
     assert not (tmp_path / "res").exists()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_a_worker_whose_parent_died_before_prctl_exits_at_once():
+    """The race between a fork and PR_SET_PDEATHSIG: a worker whose parent is already gone.
+
+    The kernel only kills a child whose parent dies *after* the request; a parent killed in
+    between (a SIGKILL right after the fork) is seen as a parent pid other than the expected one.
+    """
+    code = "from auvlab.paper import _die_with_parent; _die_with_parent({pid}); print('alive')"
+    gone = subprocess.run(
+        [sys.executable, "-c", code.format(pid=2**22 + 1)], capture_output=True, text=True
+    )
+    assert (gone.returncode, gone.stdout) == (1, "")
+    here = subprocess.run(
+        [sys.executable, "-c", code.format(pid=os.getpid())], capture_output=True, text=True
+    )
+    assert (here.returncode, here.stdout.strip()) == (0, "alive")
