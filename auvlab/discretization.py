@@ -54,7 +54,7 @@ if TYPE_CHECKING:
     Model: TypeAlias = ArrayLike | AffineModel | ct.StateSpace
     """A continuous model: the matrix A (with B), an AffineModel or a control.StateSpace."""
 
-__all__ = ["DiscreteAffineModel", "discretize", "euler_discretize"]
+__all__ = ["DiscreteAffineModel", "discretize", "euler_discretize", "zoh"]
 
 
 @dataclass(frozen=True)
@@ -252,9 +252,7 @@ def discretize(
         (Am, Bm, dv), dtf = plain, dt
     else:
         Am, Bm, dtf, dv, meta = _validated(A, B, dt, drift)
-    with np.errstate(all="ignore"):
-        F, G, h = _zoh(Am, Bm, dtf, dv)
-    _check_zoh(F, G, h, Am, Bm, dtf)
+    F, G, h = zoh(Am, Bm, dtf, dv)
     return DiscreteAffineModel(F=F, G=G, h=h, dt=dtf, **meta)
 
 
@@ -273,18 +271,31 @@ def _check_zoh(
     )
 
 
-def _zoh(
+def zoh(
     A: np.ndarray, B: np.ndarray, dt: float, drift: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(F, G, h) of the exact ZOH, no validation: one expm of the Van Loan matrix (copies)."""
+    """(F, G, h) of the exact ZOH of float arrays, without converting or checking them.
+
+    The core of :func:`discretize` (one expm of the Van Loan matrix), for a caller that
+    validated ``A`` (nx, nx), ``B`` (nx, nu), ``dt`` > 0 and ``drift`` (nx,) once, such as a
+    controller discretizing its own linearization at every step.
+
+    Raises
+    ------
+    NonFiniteError
+        The exponential overflowed (naming ``dt`` and the largest ``|A|`` entry).
+    """
     nx, nu = B.shape
     M = np.zeros((nx + nu + 1, nx + nu + 1))
     M[:nx, :nx] = A
     M[:nx, nx : nx + nu] = B
     M[:nx, -1] = drift
     M *= dt
-    E = scipy.linalg.expm(M)
-    return E[:nx, :nx].copy(), E[:nx, nx : nx + nu].copy(), E[:nx, -1].copy()
+    with np.errstate(all="ignore"):
+        E = scipy.linalg.expm(M)
+    F, G, h = E[:nx, :nx].copy(), E[:nx, nx : nx + nu].copy(), E[:nx, -1].copy()
+    _check_zoh(F, G, h, A, B, dt)
+    return F, G, h
 
 
 def euler_discretize(

@@ -213,3 +213,18 @@ def test_one_step_prediction_with_h_matches_nonlinear_model(where: str, move: bo
     assert err_without.max() > 0.1  # x moves ~0.12 m in 0.25 s
     assert err_with.max() < 1e-2 * err_without.max()
     assert err_with[nu].max() < 2e-2 * err_without[nu].max()
+
+
+def test_zoh_core_matches_control_and_names_an_overflow(rng: np.random.Generator) -> None:
+    """The unchecked core the controllers call each step: python-control's ZOH, and an
+    overflowing exponential is refused with dt named (not NaN blocks handed on)."""
+    from auvlab.discretization import zoh
+
+    A, B = rng.standard_normal((4, 4)), rng.standard_normal((4, 2))
+    F, G, h = zoh(A, B, 0.1, np.zeros(4))
+    ref = ct.sample_system(ct.ss(A, B, np.eye(4), 0), 0.1, method="zoh")
+    np.testing.assert_allclose(F, ref.A, rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(G, ref.B, rtol=1e-12, atol=1e-13)
+    assert not h.any()
+    with pytest.raises(NonFiniteError, match="dt = 1000 s"):
+        zoh(1e3 * np.eye(4), B, 1e3, np.zeros(4))

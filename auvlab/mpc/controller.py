@@ -24,7 +24,6 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 from .._fast import FastModel
@@ -36,7 +35,7 @@ from .._validation import (
     check_positive,
 )
 from ..conventions import INPUT_UNITS, INPUTS, N_INPUTS, N_STATES, STATE_UNITS, STATES, StateIdx
-from ..discretization import discretize
+from ..discretization import discretize, zoh
 from ..dynamics import check_vehicle
 from ..exceptions import ConfigurationError
 from ..kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
@@ -483,7 +482,6 @@ class MPCController(_Controller):
         self.tracked = tuple(tracked)
         self.disturbance = np.zeros(N_STATES)
         """E d̂ (12,): acceleration biases added to the prediction's drift."""
-        self._van_loan = np.zeros((N_STATES + len(inputs) + 1,) * 2)  # [[A, B, d], [0, 0, 0]]
         self.tracker: SteadyStateTracker | None = None
         self.target: SteadyStateTarget | None = None
         if problem.terminal == "lqr":
@@ -580,15 +578,9 @@ class MPCController(_Controller):
         if self.disturbance.any():
             drift = drift + self.disturbance
         t1 = time.perf_counter()
-        # discretize(A, B, dt, drift) without re-validating: one expm of the Van Loan matrix
-        nx, M = N_STATES, self._van_loan
-        M[:nx, :nx], M[:nx, nx:-1], M[:nx, -1] = A, B, drift
-        E = scipy.linalg.expm(M * self.dt)
-        if not np.isfinite(E).all():
-            discretize(A, B, self.dt, drift)  # raises, naming dt and the largest |A|
-        F, G = E[:nx, :nx], E[:nx, nx:-1]
+        F, G, h = zoh(A, B, self.dt, drift)  # discretize without re-validating
         t2 = time.perf_counter()
-        Sdu, c = move_prediction(F, G, E[:nx, -1], self.Np, self.Nc)
+        Sdu, c = move_prediction(F, G, h, self.Np, self.Nc)
         X_free = (c.reshape(self.Np, N_STATES) + xv).reshape(-1)  # x_k + X̃, no tiling
         target = None
         if self.tracker is not None:
