@@ -63,7 +63,7 @@ from ._validation import (
     check_real,
     check_work_size,
 )
-from .conventions import INPUTS, STATES, StateIdx
+from .conventions import INPUTS, STATES, StateIdx, name_indices
 from .exceptions import ConfigurationError, SolverError
 from .model import TRIM_MAX_SPEED, trim
 from .mpc import MPCController
@@ -331,15 +331,7 @@ def _check_scenario(sc: PaperScenario) -> None:
         check_int(Np, "horizons", minimum=1)
     if len(set(sc.horizons)) != len(sc.horizons):
         raise ConfigurationError(f"horizons: expected distinct horizons, got {tuple(sc.horizons)}")
-    if not sc.inputs:
-        raise ConfigurationError("inputs: expected at least one input name, got none")
-    for name in sc.inputs:
-        if name not in INPUTS:
-            raise ConfigurationError(
-                f"inputs: unknown name {name!r}; expected names from {list(INPUTS)}"
-            )
-    if len(set(sc.inputs)) != len(sc.inputs):
-        raise ConfigurationError(f"inputs: expected distinct names, got {tuple(sc.inputs)}")
+    name_indices(sc.inputs, INPUTS, "inputs")  # known, distinct, at least one
     if len(sc.q_weights) != 6:
         raise ConfigurationError(
             f"q_weights: expected 6 weights (the paper's Q), got {len(sc.q_weights)}"

@@ -34,7 +34,16 @@ from .._validation import (
     check_plane_angles,
     check_positive,
 )
-from ..conventions import INPUT_UNITS, INPUTS, N_INPUTS, N_STATES, STATE_UNITS, STATES, StateIdx
+from ..conventions import (
+    INPUT_UNITS,
+    INPUTS,
+    N_INPUTS,
+    N_STATES,
+    STATE_UNITS,
+    STATES,
+    StateIdx,  # fmt: skip
+    name_indices,
+)
 from ..discretization import discretize, zoh
 from ..dynamics import check_vehicle
 from ..exceptions import ConfigurationError
@@ -418,26 +427,14 @@ class MPCController(_Controller):
     ) -> None:
         self.vehicle = check_vehicle(vehicle)
         self.model = FastModel.of(self.vehicle)  # the fast evaluators, built once per vehicle
-        if isinstance(inputs, str):
-            inputs = (inputs,)
-        if not isinstance(inputs, (Sequence, np.ndarray)):
+        if not isinstance(inputs, (str, Sequence, np.ndarray)):
             raise ConfigurationError(
                 f"inputs: expected a sequence of input names such as ('n', 'delta_s'), got "
                 f"{inputs!r}"
             )
-        inputs = tuple(inputs)
-        if not inputs:
-            raise ConfigurationError("inputs: expected at least one input name, got none")
-        for name in inputs:
-            if name not in INPUTS:
-                raise ConfigurationError(
-                    f"inputs: unknown name {name!r}; expected one of {list(INPUTS)}"
-                )
-        if len(set(inputs)) != len(inputs):
-            raise ConfigurationError(f"inputs: names must be distinct, got {list(inputs)}")
-        self.inputs = inputs
-        self.input_indices = np.array([INPUTS.index(n) for n in inputs])
-        self._input_idx = tuple(int(i) for i in self.input_indices)  # hashable, for the Jacobian
+        self._input_idx = name_indices(inputs, INPUTS, "inputs")
+        self.inputs = inputs = tuple(INPUTS[i] for i in self._input_idx)
+        self.input_indices = np.array(self._input_idx)
         self.dt = check_positive(dt, "dt", maximum=MAX_DT, unit=" s")
         # a plane angle or plane rate beyond π/2 (rad, rad/s) and a pitch bound beyond π/2 are
         # degrees typed where radians are expected (Table 2's 30° and 4°/s): refused as such
