@@ -119,10 +119,32 @@ def test_infeasible_qp_fails_on_every_route_and_the_next_feasible_one_is_cold(rn
         P=qp.P, q=qp.q, G=G, h=np.array([0.5, 0.5]), A=None, b=None, lb=qp.lb, ub=qp.ub,
         n_du=4, n_slack=0, scale=qp.scale,
     )  # fmt: skip
-    res = solver.solve(good)  # same size: ProxQP from scratch after its failure, as documented
-    assert res.success
+    res = solver.solve(good)  # same size, no workspace left after the failure: the cold route
+    assert (res.success, res.route) == (True, "cold_start")
     for ref in references(good):
         assert np.max(np.abs(res.z - ref)) <= 1e-6
+
+
+def test_after_a_proxqp_failure_the_fallback_seeds_and_proxqp_answers_the_next_qp(rng):
+    """ProxQP stops (1 × 1 iterations from the first seed); DAQP answers and seeds a workspace
+    made with the larger budget set meanwhile; the next QP is ProxQP's, warm, and exact."""
+    solver = QPSolver(max_iter=1, max_iter_in=1, fallback=("daqp",), cold_start="daqp")
+    qp = random_qp(rng)
+    assert solver.solve(qp).route == "cold_start"
+    solver.max_iter, solver.max_iter_in = 30, 10  # read by the next workspace made
+    far = CondensedQP(
+        P=qp.P, q=-qp.q, G=qp.G, h=qp.h, A=None, b=None, lb=qp.lb, ub=qp.ub, n_du=qp.n_du,
+        n_slack=0, scale=qp.scale,
+    )  # fmt: skip
+    res = solver.solve(far)
+    assert (res.success, res.route, res.primary_status) == (True, "fallback", "max_iter")
+    for _ in range(5):
+        far = perturbed(far, rng)
+        res = solver.solve(far)
+        assert (res.success, res.route) == (True, "proxsuite")
+        assert res.iterations <= 100  # warm from the seed, not ProxQP's cold path
+        for ref in references(far):
+            assert np.max(np.abs(res.z - ref)) <= 1e-6
 
 
 def test_reset_brings_back_the_cold_route(rng):

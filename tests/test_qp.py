@@ -413,7 +413,9 @@ class RecordingSolver(QPSolver):
     """The controllers' default solver, keeping every QP it is given and its answer."""
 
     def __init__(self) -> None:
-        super().__init__(max_iter=30, max_iter_in=10, fallback=("daqp", "quadprog"))
+        super().__init__(
+            max_iter=30, max_iter_in=10, fallback=("daqp", "quadprog"), cold_start="daqp"
+        )
         self.log: list = []
 
     def solve(self, qp):
@@ -464,8 +466,13 @@ def test_exact_penalty_loop_qps_agree_with_daqp():
     assert sum(res.slack > 1e-6 for _, res in log) >= 10  # the hard regime is exercised
     assert sum(res.solver == "proxsuite" for _, res in log) >= 100  # most answers are ProxQP's
     # ProxQP's duality-gap tolerance at a tenth of polish_gap leaves (almost) no answer to
-    # polish (4 were polished here at ProxSuite's default gap tolerance, 1e-4)
-    assert sum(res.polished for _, res in log) <= 1
+    # polish (4 were polished here at ProxSuite's default gap tolerance, 1e-4); the first answer
+    # from a seeded workspace (after the cold route or a fallback) is always polished
+    seeded = [i + 1 for i, (_, res) in enumerate(log) if res.route in ("cold_start", "fallback")]
+    assert sum(res.polished for i, (_, res) in enumerate(log) if i not in seeded) <= 1
+    assert all(
+        log[i][1].polished for i in seeded if i < len(log) and log[i][1].route == "proxsuite"
+    )
     check_moves_against_daqp(log)
 
 

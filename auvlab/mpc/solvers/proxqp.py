@@ -68,13 +68,11 @@ class ProxQP:
         self._pq = proxsuite.proxqp
         self.settings = settings
         self._workspaces: dict[tuple[int, int, int], tuple[Any, np.ndarray | None]] = {}
-        self._failed: set[tuple[int, int, int]] = set()  # sizes whose workspace a failure dropped
         self._seeded: set[tuple[int, int, int]] = set()  # seeded, not solved by ProxQP since
 
     def reset(self) -> None:
         """Forget every workspace (the next solve of each size starts cold)."""
         self._workspaces.clear()
-        self._failed.clear()
         self._seeded.clear()
 
     @staticmethod
@@ -83,9 +81,8 @@ class ProxQP:
         return qp.n, 0 if qp.A is None else int(qp.A.shape[0]), 0 if qp.G is None else len(qp.G)
 
     def is_fresh(self, qp: CondensedQP) -> bool:
-        """No workspace of this size yet, since :meth:`reset` (nor one a failure dropped)."""
-        key = self._key(qp)
-        return key not in self._workspaces and key not in self._failed
+        """No workspace of this size: none yet since :meth:`reset`, or a failure dropped it."""
+        return self._key(qp) not in self._workspaces
 
     def _create(self, qp: CondensedQP) -> tuple[Any, np.ndarray | None]:
         """A new workspace initialised with ``qp`` (``init``; not solved), stored by size."""
@@ -174,7 +171,6 @@ class ProxQP:
             ws.solve()
         except (ValueError, RuntimeError, TypeError) as exc:  # pragma: no cover - defensive
             self._workspaces.pop(key, None)
-            self._failed.add(key)
             raise SolverError(f"proxsuite: solve failed with {exc}") from exc
         info = ws.results.info
         status = PROXSUITE_STATUS.get(info.status.name, "error")
@@ -201,7 +197,4 @@ class ProxQP:
                 z, polished = zp, True
         if status != "solved":
             self._workspaces.pop(key, None)
-            self._failed.add(key)
-        else:
-            self._failed.discard(key)
         return z, status, int(info.iter), polished

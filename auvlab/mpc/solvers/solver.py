@@ -144,15 +144,15 @@ class QPSolver:
         fails or its answer does not certify (the controllers use ("daqp", "quadprog")).
     cold_start : str or None, default None
         An exact active-set backend ("daqp" or "quadprog") that answers a QP for which ProxQP
-        has never had a workspace for this size (the first QP of a run, and after :meth:`reset`)
-        and seeds the workspace with its solution and multipliers (``ProxQP.seed``), so that
-        ProxQP's cold path is not run at full cost (on the paper's loop, 90-330 iterations,
-        0.04-7 s at Np = 40-160). After a ProxQP failure the workspace is dropped and the next
-        QP is solved by ProxQP from scratch as without this option: seeding after failures let
-        ProxQP answer ill-conditioned QPs that it otherwise left to the fallback, with moves
-        1e-6 to 1e-5 of a rate limit away from DAQP's (``docs/design/solver.md``). Falls through
-        to ProxQP when the exact solver fails. The controllers use "daqp"
-        (:func:`~auvlab.mpc.horizon.default_solver`); ignored without ``warm_start``.
+        has no workspace of this size (the first QP of a run, after :meth:`reset`, and after a
+        failure that no fallback answered) and seeds the workspace with its solution and
+        multipliers (``ProxQP.seed``), so that ProxQP's cold path is not run at full cost (on
+        the paper's loop, 90-330 iterations, 0.04-7 s at Np = 40-160). With this option a
+        fallback's answer seeds the workspace too, so that the QP after a ProxQP failure is
+        warm again; the first ProxQP answer from a seeded workspace is always polished
+        (``docs/design/solver.md``). Falls through to ProxQP when the exact solver fails. The
+        controllers use "daqp" (:func:`~auvlab.mpc.horizon.default_solver`); ignored without
+        ``warm_start``.
     **solver_options
         Extra keyword arguments for the qpsolvers backend (override auvlab's tight defaults).
 
@@ -296,7 +296,7 @@ class QPSolver:
             if status != "solved" and self.fallback:
                 for name in self.fallback:
                     try:
-                        zf, sf, vf, _ = self._exact(qp, name, seed=False)
+                        zf, sf, vf, _ = self._exact(qp, name, seed=self.cold_start is not None)
                     except Exception as exc:
                         error = error or f"{name}: {type(exc).__name__}: {exc}"
                         continue
