@@ -1,22 +1,25 @@
-"""The QP after a ProxQP failure: a workspace seeded by the fallback's answer, or ProxQP cold.
+"""The QP after a ProxQP failure: the cold route, a workspace seeded by the fallback, ProxQP cold.
 
 The controllers' solver (``default_solver("proxsuite")``: ProxQP within 30 × 10 iterations,
-DAQP then quadprog as fallbacks, DAQP for cold QPs) is run on the paper's closed loop with the
-weight readings where ProxQP fails often (the exact penalty of the soft depth bound active:
-'literal' at Np = 10 and 20, 'motions_rotations' at Np = 10; 240 s, 960 steps each), twice, in
-the same process:
+DAQP then quadprog as fallbacks, DAQP for the QPs without a ProxQP workspace) is run on the
+paper's closed loop with the weight readings where ProxQP fails often (the exact penalty of the
+soft depth bound active: 'literal' at Np = 10 and 20, 'motions_rotations' at Np = 10; 240 s,
+960 steps each), three times, in the same process, differing only in what follows a failure:
 
-- *seeded*: auvlab's solver — a fallback's exact answer seeds ProxQP's workspace
-  (``ProxQP.seed``), so the next QP is warm again (its first answer always polished);
-- *cold after failure*: the same solver with the fallbacks' seeding switched off, so that the
-  next QP runs ProxQP from scratch within the budget (the behaviour before the seeding).
+- *cold route* (auvlab): the failure drops the workspace, so the next QP is answered by DAQP,
+  which seeds a new workspace (the first ProxQP answer from it always polished);
+- *fallback seeds*: the fallback's exact answer to the failed QP seeds the workspace at once,
+  so ProxQP itself tries the next QP;
+- *ProxQP cold*: the next QP runs ProxQP from scratch within the budget (auvlab before the cold
+  route covered failures).
 
 Reported per loop: the routes that answered (ProxQP, cold route, fallback), ProxQP's iterations
-in all, the QP time in all and its largest single QP, and the worst first move against DAQP
+in all, the QP time (CPU time of this process, so that other jobs on the machine count
+less) in all and its largest single QP, and the worst first move against DAQP
 solving every captured QP again (in units of the per-step rate limit; 1e-6 is the controllers'
-tolerance). The ratio is the QP time of *cold after failure* over *seeded*.
+tolerance), with each variant's QP time over the cold route's.
 
-Run alone: ``python benchmarks/bench_after_failure.py [--quick]`` (about 4 minutes on 2 cores;
+Run alone: ``python benchmarks/bench_after_failure.py [--quick]`` (about 5 minutes on 2 cores;
 quick: 45 s of each loop); writes ``benchmarks/RESULTS_after_failure.md``.
 """
 
@@ -39,35 +42,48 @@ HERE = Path(__file__).resolve().parent
 LOOPS = (("literal", 10), ("literal", 20), ("motions_rotations", 10))
 
 
-class Recording(QPSolver):
-    """The controllers' solver, timing every QP; ``seed_fallback=False`` is the old route."""
+VARIANTS = ("cold route", "fallback seeds", "ProxQP cold")
 
-    def __init__(self, seed_fallback: bool) -> None:
+
+class Recording(QPSolver):
+    """The controllers' solver, timing every QP, with what follows a failure set by ``variant``."""
+
+    def __init__(self, variant: str) -> None:
         super().__init__(
             max_iter=30, max_iter_in=10, fallback=("daqp", "quadprog"), cold_start="daqp"
         )
-        self.seed_fallback = seed_fallback
+        self.variant = variant
         self.log: list = []
+        self._failed: set = set()  # sizes whose last ProxQP solve failed ("ProxQP cold")
 
     def _exact(self, qp, name, *, seed):
         # the cold route is the first exact call of a solve that began without a workspace
-        cold = self._cold_pending
-        self._cold_pending = False
-        return super()._exact(qp, name, seed=seed and (self.seed_fallback or cold))
+        cold, self._cold_pending = self._cold_pending, False
+        return super()._exact(qp, name, seed=seed or (not cold and self.variant == VARIANTS[1]))
 
     def solve(self, qp):
-        t0 = time.perf_counter()
-        self._cold_pending = self._proxqp is not None and self._proxqp.is_fresh(qp)
+        t0 = time.process_time()
+        key = self._proxqp._key(qp)
+        fresh = self._proxqp.is_fresh(qp)
+        if self.variant == VARIANTS[2] and key in self._failed:
+            fresh = False
+        self._cold_pending = fresh
+        saved = self.cold_start
+        if not fresh:
+            self.cold_start = None if self.variant == VARIANTS[2] else saved
         res = super().solve(qp)
-        self.log.append((qp, res, time.perf_counter() - t0))
+        self.cold_start = saved
+        failed = res.route == "fallback" or (res.route == "proxsuite" and not res.success)
+        (self._failed.add if failed else self._failed.discard)(key)
+        self.log.append((qp, res, time.process_time() - t0))
         return res
 
 
-def run(q_reading: str, Np: int, t_final: float, seed_fallback: bool) -> dict:
+def run(q_reading: str, Np: int, t_final: float, variant: str) -> dict:
     """One loop with the recording solver; its routes, iterations, times and worst move."""
     sc = dataclasses.replace(paper.PaperScenario(), q_reading=q_reading)
     mpc = sc.controller(Np)
-    mpc.solver = Recording(seed_fallback)
+    mpc.solver = Recording(variant)
     x0, u0 = sc.initial_condition()
     res = simulate_closed_loop(mpc, x0, u0, t_final, substeps=sc.substeps)
     daqp, quadprog = QPSolver("daqp"), QPSolver("quadprog")
@@ -98,28 +114,28 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     with threadpool_limits(1):
         for q_reading, Np in LOOPS:
-            a = run(q_reading, Np, t_final, seed_fallback=True)
-            b = run(q_reading, Np, t_final, seed_fallback=False)
-            rows.append((q_reading, Np, a, b))
-            print(q_reading, Np, a, b, file=sys.stderr, flush=True)
+            runs = {v: run(q_reading, Np, t_final, v) for v in VARIANTS}
+            rows.append((q_reading, Np, runs))
+            print(q_reading, Np, runs, file=sys.stderr, flush=True)
     lines = [
-        "# The QP after a ProxQP failure: seeded workspace vs ProxQP cold",
+        "# The QP after a ProxQP failure: cold route, fallback seeds, ProxQP cold",
         "",
         f"`python benchmarks/bench_after_failure.py{' --quick' if args.quick else ''}` "
-        f"({t_final:.0f} s loops, one BLAS thread, both variants in the same run).",
+        f"({t_final:.0f} s loops, one BLAS thread, the three variants in the same run; the "
+        "first is auvlab's).",
         "",
-        "| loop | variant | ProxQP / cold route / fallback | ProxQP iterations | QP time [ms] "
-        "| largest QP [ms] | worst first move vs DAQP | cold/seeded time |",
+        "| loop | after a failure | ProxQP / cold route / fallback | ProxQP iterations "
+        "| QP CPU time [ms] | largest QP [ms] | worst first move vs DAQP | ratio to cold route |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    for q_reading, Np, a, b in rows:
-        for name, r in (("seeded", a), ("cold after failure", b)):
-            ratio = f"{b['qp_ms'] / a['qp_ms']:.2f}" if name == "seeded" else ""
+    for q_reading, Np, runs in rows:
+        base = runs[VARIANTS[0]]["qp_ms"]
+        for name, r in runs.items():
             rt = r["routes"]
             lines.append(
                 f"| {q_reading}, Np = {Np} | {name} | {rt['proxsuite']} / {rt['cold_start']} / "
                 f"{rt['fallback']} | {r['prox_iterations']} | {r['qp_ms']:.0f} | "
-                f"{r['qp_max_ms']:.1f} | {r['worst']:.1e} | {ratio} |"
+                f"{r['qp_max_ms']:.1f} | {r['worst']:.1e} | {r['qp_ms'] / base:.2f} |"
             )
     out = HERE / ("RESULTS_after_failure-quick.md" if args.quick else "RESULTS_after_failure.md")
     out.write_text("\n".join(lines) + "\n")

@@ -125,9 +125,10 @@ def test_infeasible_qp_fails_on_every_route_and_the_next_feasible_one_is_cold(rn
         assert np.max(np.abs(res.z - ref)) <= 1e-6
 
 
-def test_after_a_proxqp_failure_the_fallback_seeds_and_proxqp_answers_the_next_qp(rng):
-    """ProxQP stops (1 × 1 iterations from the first seed); DAQP answers and seeds a workspace
-    made with the larger budget set meanwhile; the next QP is ProxQP's, warm, and exact."""
+def test_after_a_proxqp_failure_the_next_qp_takes_the_cold_route_then_proxqp_is_warm(rng):
+    """ProxQP stops (1 × 1 iterations from the first seed) and DAQP's fallback answers; the
+    failure dropped the workspace, so the next QP takes the cold route (DAQP, seeding a workspace
+    made with the larger budget set meanwhile), and the ones after are ProxQP's, warm, exact."""
     solver = QPSolver(max_iter=1, max_iter_in=1, fallback=("daqp",), cold_start="daqp")
     qp = random_qp(rng)
     assert solver.solve(qp).route == "cold_start"
@@ -138,13 +139,16 @@ def test_after_a_proxqp_failure_the_fallback_seeds_and_proxqp_answers_the_next_q
     )  # fmt: skip
     res = solver.solve(far)
     assert (res.success, res.route, res.primary_status) == (True, "fallback", "max_iter")
-    for _ in range(5):
+    routes = []
+    for _ in range(6):
         far = perturbed(far, rng)
         res = solver.solve(far)
-        assert (res.success, res.route) == (True, "proxsuite")
-        assert res.iterations <= 100  # warm from the seed, not ProxQP's cold path
+        routes.append(res.route)
+        assert res.success
+        assert res.iterations <= 100  # DAQP, or ProxQP warm from the seed: never its cold path
         for ref in references(far):
             assert np.max(np.abs(res.z - ref)) <= 1e-6
+    assert routes == ["cold_start"] + ["proxsuite"] * 5
 
 
 def test_reset_brings_back_the_cold_route(rng):

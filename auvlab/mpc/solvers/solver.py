@@ -145,14 +145,13 @@ class QPSolver:
     cold_start : str or None, default None
         An exact active-set backend ("daqp" or "quadprog") that answers a QP for which ProxQP
         has no workspace of this size (the first QP of a run, after :meth:`reset`, and after a
-        failure that no fallback answered) and seeds the workspace with its solution and
+        failure, which drops the workspace) and seeds the workspace with its solution and
         multipliers (``ProxQP.seed``), so that ProxQP's cold path is not run at full cost (on
-        the paper's loop, 90-330 iterations, 0.04-7 s at Np = 40-160). With this option a
-        fallback's answer seeds the workspace too, so that the QP after a ProxQP failure is
-        warm again; the first ProxQP answer from a seeded workspace is always polished
-        (``docs/design/solver.md``). Falls through to ProxQP when the exact solver fails. The
-        controllers use "daqp" (:func:`~auvlab.mpc.horizon.default_solver`); ignored without
-        ``warm_start``.
+        the paper's loop, 90-330 iterations, 0.04-7 s at Np = 40-160); the first ProxQP answer
+        from a seeded workspace is always polished (``docs/design/solver.md``, where the
+        alternatives after a failure are measured). Falls through to ProxQP when the exact
+        solver fails. The controllers use "daqp" (:func:`~auvlab.mpc.horizon.default_solver`);
+        ignored without ``warm_start``.
     **solver_options
         Extra keyword arguments for the qpsolvers backend (override auvlab's tight defaults).
 
@@ -296,7 +295,7 @@ class QPSolver:
             if status != "solved" and self.fallback:
                 for name in self.fallback:
                     try:
-                        zf, sf, vf, _ = self._exact(qp, name, seed=self.cold_start is not None)
+                        zf, sf, vf, _ = self._exact(qp, name, seed=False)
                     except Exception as exc:
                         error = error or f"{name}: {type(exc).__name__}: {exc}"
                         continue
