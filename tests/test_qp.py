@@ -467,8 +467,9 @@ def test_exact_penalty_loop_qps_agree_with_daqp():
     assert sum(res.solver == "proxsuite" for _, res in log) >= 100  # most answers are ProxQP's
     # ProxQP's duality-gap tolerance at a tenth of polish_gap leaves (almost) no answer to
     # polish (4 were polished here at ProxSuite's default gap tolerance, 1e-4); the first answer
-    # from a seeded workspace (after the cold route or a fallback) is always polished
-    seeded = [i + 1 for i, (_, res) in enumerate(log) if res.route in ("cold_start", "fallback")]
+    # from a workspace seeded by the cold route (the first QP, and the QP after each fallback) is
+    # always polished
+    seeded = [i + 1 for i, (_, res) in enumerate(log) if res.route == "cold_start"]
     assert sum(res.polished for i, (_, res) in enumerate(log) if i not in seeded) <= 1
     assert all(
         log[i][1].polished for i in seeded if i < len(log) and log[i][1].route == "proxsuite"

@@ -41,7 +41,7 @@ from ..conventions import (
     N_STATES,
     STATE_UNITS,
     STATES,
-    StateIdx,  # fmt: skip
+    StateIdx,
     name_indices,
 )
 from ..discretization import discretize, zoh
