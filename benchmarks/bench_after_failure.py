@@ -64,13 +64,10 @@ class Recording(QPSolver):
     def solve(self, qp):
         t0 = time.process_time()
         key = self._proxqp._key(qp)
-        fresh = self._proxqp.is_fresh(qp)
-        if self.variant == VARIANTS[2] and key in self._failed:
-            fresh = False
-        self._cold_pending = fresh
+        from_scratch = self.variant == VARIANTS[2] and key in self._failed
+        self._cold_pending = self._proxqp.is_fresh(qp) and not from_scratch
         saved = self.cold_start
-        if not fresh:
-            self.cold_start = None if self.variant == VARIANTS[2] else saved
+        self.cold_start = None if from_scratch else saved  # no cold route: ProxQP from scratch
         res = super().solve(qp)
         self.cold_start = saved
         failed = res.route == "fallback" or (res.route == "proxsuite" and not res.success)
