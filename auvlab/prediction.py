@@ -41,6 +41,7 @@ __all__ = [
     "augment_delta_u",
     "move_prediction",
     "prediction_matrices",
+    "prepare_move_prediction",
     "receding_horizon_gains",
     "state_prediction",
     "unconstrained_delta_u",
@@ -307,6 +308,16 @@ def _prediction_blocks(
             "(expected a discretized model, e.g. from auvlab.discretize)",
         )
     return Y, cum
+
+
+def prepare_move_prediction(Np: int, Nc: int, nx: int, nu: int) -> None:
+    """Build the index table of :func:`move_prediction` for these sizes now.
+
+    The table (which block of the powers goes where in Sdu) is made once per size and kept;
+    a controller builds it when it is constructed, so that its first step costs what the
+    others do (18 ms of a first step at Np = Nc = 160 otherwise).
+    """
+    _move_index(Np, Nc, nx, nu)
 
 
 def move_prediction(

@@ -168,7 +168,9 @@ def _daqp(qp: Any) -> np.ndarray:
 def _daqp_dual(qp: Any) -> Any:
     from auvlab.mpc.solvers.exact import solve_exact_dual
 
-    z, status, duals, _ = solve_exact_dual(qp, "daqp")
+    # DAQP as its API is called, on every row (auvlab's cold route screens rows from
+    # exact.SCREEN_MIN_SIZE: bench_screening.py compares the two)
+    z, status, duals, _ = solve_exact_dual(qp, "daqp", screen=False)
     return (np.full(qp.n, np.nan) if z is None else z), status, duals
 
 

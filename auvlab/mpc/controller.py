@@ -48,7 +48,7 @@ from ..discretization import discretize, zoh
 from ..dynamics import check_vehicle
 from ..exceptions import ConfigurationError
 from ..kinematics import THETA_SINGULARITY_MARGIN, euler_rate_matrix
-from ..prediction import move_prediction, state_prediction
+from ..prediction import move_prediction, prepare_move_prediction, state_prediction
 from ..vehicles.npsauv import NPSAUV
 from .horizon import RecedingHorizon
 from .info import MPCConfig, StepInfo
@@ -106,6 +106,8 @@ class _Controller:
         self._threads: BlasThreads | None = None
         p = horizon.problem
         self.Np, self.Nc, self.nx, self.nu = p.Np, p.Nc, p.nx, p.nu
+        if self.blas_threads is not None:
+            self._blas()  # made here: the first step costs what the others do
 
     def step(self, x: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, StepInfo]:
         """One receding-horizon step: the input to apply on [t_k, t_k + dt).
@@ -469,6 +471,7 @@ class MPCController(_Controller):
             RecedingHorizon(problem, x_ref, solver, nx=N_STATES, nu=len(inputs), labels=STATES)
         )
         check_pitch(self.horizon.x_ref[StateIdx.THETA], "x_ref['theta']")
+        prepare_move_prediction(self.Np, self.Nc, N_STATES, len(inputs))
         if isinstance(tracked, str):
             tracked = (tracked,)
         for name in tracked:

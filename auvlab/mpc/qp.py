@@ -338,6 +338,8 @@ class CondensedQPBuilder:
         self._Pw = self.P[np.ix_(support, support)]
         self._diag = _is_diag(self._Qw) and _is_diag(self._Pw)
         self._W = _stage_weights(self._Qw, self._Pw, Np).reshape(-1) if self._diag else None
+        if self.n_du >= TOEPLITZ_MIN_MOVES:  # its index table now, not at the first sample
+            _toeplitz_gather(Nc, nu)
         self._R_diag: np.ndarray | None
         self._R_full: np.ndarray | None
         if _is_diag(self.R):  # D R̄ D, added to the diagonal of Sᵀ Q̄ S only

@@ -57,6 +57,7 @@ class BlasThreads:
     def __init__(self, n: int = 1) -> None:
         self.n = int(n)
         self._saved: list[list[tuple[Any, int]]] = []
+        _libraries()  # the scan (once per process, ~15 ms) here, not in the first context
 
     def __enter__(self) -> BlasThreads:
         changed = []

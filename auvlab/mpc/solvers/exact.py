@@ -21,8 +21,19 @@ _NO_BOUND = 1e30
 """DAQP's "no bound" (its own convention for an infinite side)."""
 
 
+SCREEN_MIN_SIZE = 20_000
+"""From this many entries of ``G`` (rows × variables; Np = Nc ≥ 40 on the paper's loop), DAQP
+solves with screened rows (:func:`solve_exact_dual`)."""
+
+_SCREEN_ROUNDS = 8
+"""Rounds of row screening before DAQP gets every row at once."""
+
+_PRIMAL_TOL = 1e-10
+"""DAQP's primal tolerance (as through qpsolvers); also the violation that brings a row in."""
+
+
 def solve_exact_dual(
-    qp: CondensedQP, name: str
+    qp: CondensedQP, name: str, *, screen: bool | None = None
 ) -> tuple[np.ndarray | None, str, tuple[np.ndarray, np.ndarray] | None, int | None]:
     """Solve ``qp`` with an exact active-set solver through its own API, with the multipliers.
 
@@ -31,12 +42,36 @@ def solve_exact_dual(
     ½xᵀGx − aᵀx subject to Cᵀx ≥ b, equality columns first) with the bounds written as rows.
     Never raises for a solver failure: the status is "failed" or "error".
 
-    Returns (z or None, status, (lam_in, lam_box) or None, iterations or None).
+    Parameters
+    ----------
+    qp : CondensedQP
+    name : {"daqp", "quadprog"}
+    screen : bool or None, default None
+        DAQP only: solve with a subset of the rows ``G z <= h`` and add the violated ones until
+        none is (see Notes). None: screen from :data:`SCREEN_MIN_SIZE` entries of ``G``, without
+        equality rows.
 
-    ``lam_in`` (m,) are those of the rows ``G z <= h`` (>= 0), ``lam_box`` (n,) those of the
-    bounds, > 0 where the upper bound is active and < 0 where the lower one is (ProxQP's
-    convention, so that they can seed its workspace: :meth:`ProxQP.seed`). None with equality
-    rows or without a solution.
+    Returns
+    -------
+    tuple
+        (z or None, status, (lam_in, lam_box) or None, iterations or None). ``lam_in`` (m,) are
+        the multipliers of the rows ``G z <= h`` (>= 0), ``lam_box`` (n,) those of the bounds,
+        > 0 where the upper bound is active and < 0 where the lower one is (ProxQP's
+        convention, so that they can seed its workspace: :meth:`ProxQP.seed`). None with
+        equality rows or without a solution. With screening the iterations are summed over the
+        rounds.
+
+    Notes
+    -----
+    DAQP's set-up and each of its iterations cost in proportion to the rows it holds, and on a
+    long horizon only a few of the state and input rows are active (6 of 1,120 at the first QP
+    of Np = 160). Screening starts from the rows violated at the bounds-clipped unconstrained
+    minimizer, solves, adds every row the answer violates by more than DAQP's primal tolerance,
+    and repeats. The answer it returns satisfies every row and is the exact minimizer of a QP
+    whose feasible set contains the full one, so it is the full QP's minimizer (the rows left
+    out get zero multipliers); an infeasible QP stays infeasible. After
+    ``_SCREEN_ROUNDS`` rounds the remaining rows are all added. Measured in
+    ``docs/design/solver.md``.
     """
     n = qp.n
     G = np.zeros((0, n)) if qp.G is None else qp.G
@@ -46,23 +81,15 @@ def solve_exact_dual(
     m, meq = G.shape[0], A.shape[0]
     try:
         if name == "daqp":
-            from ctypes import c_int
-
-            import daqp
-
-            upper = np.concatenate([np.minimum(qp.ub, _NO_BOUND), h, b])
-            lower = np.concatenate([np.maximum(qp.lb, -_NO_BOUND), np.full(m, -_NO_BOUND), b])
-            sense = np.zeros(n + m + meq, dtype=c_int)
-            sense[n + m :] = 5  # equality rows: active and immutable
-            x, _, flag, info = daqp.solve(
-                qp.P, qp.q, np.vstack([G, A]), upper, lower, sense,
-                primal_tol=1e-10, dual_tol=1e-12,
-            )  # fmt: skip
+            if screen is None:
+                screen = meq == 0 and m * n >= SCREEN_MIN_SIZE
+            if screen and meq == 0 and m:
+                return _daqp_screened(qp, G, h)
+            x, lam, flag, iters = _daqp(qp, np.vstack([G, A]), h, b)
             if flag <= 0:
                 return None, "failed", None, None
-            lam = np.asarray(info["lam"], dtype=float)
             duals = (lam[n : n + m], lam[:n]) if meq == 0 and lam.shape == (n + m,) else None
-            return np.asarray(x, dtype=float), "solved", duals, int(info["iterations"])
+            return x, "solved", duals, iters
         import quadprog
 
         lo, hi = np.isfinite(qp.lb), np.isfinite(qp.ub)
@@ -83,3 +110,54 @@ def solve_exact_dual(
         return None, "failed", None, None
     except Exception:  # any other backend failure is reported as a status, not raised
         return None, "error", None, None
+
+
+def _daqp(
+    qp: CondensedQP, rows: np.ndarray, h: np.ndarray, b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """DAQP on ``qp``'s bounds and ``rows`` (inequalities ``h``, then equalities ``b``).
+
+    Returns (x, lam, exit flag, iterations): lam has the bounds' multipliers first.
+    """
+    from ctypes import c_int
+
+    import daqp
+
+    n, m, meq = qp.n, h.shape[0], b.shape[0]
+    upper = np.concatenate([np.minimum(qp.ub, _NO_BOUND), h, b])
+    lower = np.concatenate([np.maximum(qp.lb, -_NO_BOUND), np.full(m, -_NO_BOUND), b])
+    sense = np.zeros(n + m + meq, dtype=c_int)
+    sense[n + m :] = 5  # equality rows: active and immutable
+    x, _, flag, info = daqp.solve(
+        qp.P, qp.q, rows, upper, lower, sense, primal_tol=_PRIMAL_TOL, dual_tol=1e-12
+    )
+    lam = np.asarray(info["lam"], dtype=float)
+    return np.asarray(x, dtype=float), lam, int(flag), int(info["iterations"])
+
+
+def _daqp_screened(
+    qp: CondensedQP, G: np.ndarray, h: np.ndarray
+) -> tuple[np.ndarray | None, str, tuple[np.ndarray, np.ndarray] | None, int | None]:
+    """:func:`solve_exact_dual` with DAQP on screened rows (its Notes)."""
+    n, m = qp.n, G.shape[0]
+    try:
+        z0 = np.linalg.solve(qp.P, -qp.q)
+    except np.linalg.LinAlgError:
+        z0 = np.zeros(n)
+    z0 = np.clip(z0, qp.lb, qp.ub)
+    empty = np.zeros(0)
+    keep = np.flatnonzero(G @ z0 - h > _PRIMAL_TOL) if np.isfinite(z0).all() else empty
+    keep = keep.astype(np.intp)
+    iterations = rounds = 0
+    while True:
+        x, lam, flag, iters = _daqp(qp, G[keep], h[keep], empty)
+        iterations += iters
+        rounds += 1
+        if flag <= 0:
+            return None, "failed", None, None
+        new = np.setdiff1d(np.flatnonzero(G @ x - h > _PRIMAL_TOL), keep, assume_unique=True)
+        if new.size == 0:  # (always so once every row is kept)
+            lam_in = np.zeros(m)
+            lam_in[keep] = lam[n:]
+            return x, "solved", (lam_in, lam[:n].copy()), iterations
+        keep = np.arange(m) if rounds == _SCREEN_ROUNDS else np.union1d(keep, new)
