@@ -21,6 +21,7 @@ import sys
 import time
 from pathlib import Path
 
+import _common as C
 import numpy as np
 from threadpoolctl import threadpool_limits
 
@@ -109,29 +110,36 @@ def main(argv: list[str] | None = None) -> int:
         for Np in HORIZONS:
             results[Np] = measure(cold_qps(Np, n_states), repeats)
             print(Np, results[Np], file=sys.stderr, flush=True)
-    load = " / ".join(f"{v:.2f}" for v in __import__("os").getloadavg())
-    lines = [
-        "# Cold QPs: DAQP on every row against DAQP on screened rows",
-        "",
+    header = [
+        "Np = Nc", "QPs", "every row: median / max [ms]", "screened: median / max [ms]",
+        "median ratio", "DAQP iterations (median)", "rows kept (median) / all",
+        "largest difference of the first moves",
+    ]  # fmt: skip
+    rows = [
+        [
+            Np,
+            r["n"],
+            f"{r['full_ms']:.2f} / {r['full_max_ms']:.2f}",
+            f"{r['screened_ms']:.2f} / {r['screened_max_ms']:.2f}",
+            f"{r['ratio']:.2f}",
+            f"{r['iters_full']} / {r['iters_screened']}",
+            f"{r['rows'][0]} / {r['rows'][1]}",
+            f"{r['worst']:.1e}",
+        ]
+        for Np, r in results.items()
+    ]
+    intro = (
         f"`python benchmarks/bench_screening.py{' --quick' if args.quick else ''}` "
         f"({n_states} loop states + the first step per horizon, each QP {repeats} times per "
         f"variant, alternating; one BLAS thread; CPU time of the thread; load at the end "
-        f"{load}; {time.time() - started:.0f} s). *every row* is DAQP as the lean floor calls "
-        "it, *screened* is auvlab's cold route and exact fallback from "
-        f"{exact.SCREEN_MIN_SIZE} entries of G (Np = Nc ≥ 40 here).",
-        "",
-        "| Np = Nc | QPs | every row: median / max [ms] | screened: median / max [ms] "
-        "| median ratio | DAQP iterations (median) | rows kept (median) / all "
-        "| largest difference of the first moves |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for Np, r in results.items():
-        lines.append(
-            f"| {Np} | {r['n']} | {r['full_ms']:.2f} / {r['full_max_ms']:.2f} | "
-            f"{r['screened_ms']:.2f} / {r['screened_max_ms']:.2f} | {r['ratio']:.2f} | "
-            f"{r['iters_full']} / {r['iters_screened']} | {r['rows'][0]} / {r['rows'][1]} | "
-            f"{r['worst']:.1e} |"
-        )
+        f"{C.load_average()}; {time.time() - started:.0f} s). *every row* is DAQP as the lean "
+        "floor calls it, *screened* is auvlab's cold route and exact fallback from "
+        f"{exact.SCREEN_MIN_SIZE} entries of G (Np = Nc ≥ 40 here)."
+    )
+    lines = [
+        "# Cold QPs: DAQP on every row against DAQP on screened rows", "", intro, "",
+        C.table(header, rows),
+    ]  # fmt: skip
     out = HERE / ("RESULTS_screening-quick.md" if args.quick else "RESULTS_screening.md")
     out.write_text("\n".join(lines) + "\n")
     print(out)
