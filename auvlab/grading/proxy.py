@@ -29,7 +29,6 @@ import builtins
 import inspect
 import io
 import json
-import math
 import os
 import pickle
 import re
@@ -595,8 +594,3 @@ class _StudentFunction:
 
     def __repr__(self) -> str:
         return f"<student.{self.name}>"
-
-
-def is_finite_positive(value: float) -> bool:
-    """``value`` is a finite number > 0."""
-    return isinstance(value, int | float) and math.isfinite(value) and value > 0
