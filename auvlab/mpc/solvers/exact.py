@@ -3,7 +3,9 @@
 Exact up to round-off, they answer when ProxQP fails or its answer cannot be certified
 (:class:`~auvlab.mpc.solvers.QPSolver` ``fallback=``). Calling them directly instead of through
 :mod:`qpsolvers` halves the call overhead and keeps qpsolvers (and every backend it imports) out
-of the controllers' path.
+of the controllers' path. On large QPs (:data:`SCREEN_MIN_SIZE`) DAQP is given the rows as
+they are found violated, which gives the same minimizer at a fraction of the cost
+(:func:`solve_exact_dual`).
 """
 
 from __future__ import annotations
