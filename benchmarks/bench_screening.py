@@ -10,6 +10,11 @@ medians and the largest of each, the median ratio, DAQP's iterations (summed ove
 the rows the screened solve kept against all rows, and the largest difference of the
 solutions (in units of the per-step rate limit).
 
+A second table times the whole first step of a fresh ``PaperScenario().controller(Np)`` from
+the paper's start (built before the clock starts), with the controllers' default and with
+screening switched off (``exact.SCREEN_MIN_SIZE`` raised), alternating, CPU time, at Np = Nc =
+40, 80, 160: medians and the largest of each, and the median ratio.
+
 Run alone: ``python benchmarks/bench_screening.py [--quick]`` (about 1 minute; quick: 4 states
 per horizon); writes ``benchmarks/RESULTS_screening.md``.
 """
@@ -99,6 +104,34 @@ def measure(qps: list, repeats: int) -> dict:
     }
 
 
+def first_steps(Np: int, pairs: int) -> dict:
+    """CPU time of the first step of fresh controllers, screened (default) and not."""
+    sc = PaperScenario()
+    x0, u0 = sc.initial_condition()
+    sc.controller(Np).step(x0, u0)  # whatever is made once per process, outside the clock
+    cpu: dict[bool, list[float]] = {False: [], True: []}
+    default = exact.SCREEN_MIN_SIZE
+    try:
+        for k in range(pairs):
+            for screen in (True, False) if k % 2 == 0 else (False, True):
+                exact.SCREEN_MIN_SIZE = default if screen else np.iinfo(np.int64).max
+                ctrl = sc.controller(Np)
+                c0 = time.thread_time()
+                _, info = ctrl.step(x0, u0)
+                cpu[screen].append(time.thread_time() - c0)
+                assert info.success and info.qp_route == "cold_start"
+    finally:
+        exact.SCREEN_MIN_SIZE = default
+    return {
+        "full_ms": 1e3 * float(np.median(cpu[False])),
+        "full_max_ms": 1e3 * max(cpu[False]),
+        "screened_ms": 1e3 * float(np.median(cpu[True])),
+        "screened_max_ms": 1e3 * max(cpu[True]),
+        "ratio": float(np.median(cpu[False]) / np.median(cpu[True])),
+        "n": pairs,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="4 states per horizon")
@@ -110,6 +143,8 @@ def main(argv: list[str] | None = None) -> int:
         for Np in HORIZONS:
             results[Np] = measure(cold_qps(Np, n_states), repeats)
             print(Np, results[Np], file=sys.stderr, flush=True)
+        steps = {Np: first_steps(Np, 4 if args.quick else 10) for Np in (40, 80, 160)}
+        print(steps, file=sys.stderr, flush=True)
     header = [
         "Np = Nc", "QPs", "every row: median / max [ms]", "screened: median / max [ms]",
         "median ratio", "DAQP iterations (median)", "rows kept (median) / all",
@@ -139,6 +174,22 @@ def main(argv: list[str] | None = None) -> int:
     lines = [
         "# Cold QPs: DAQP on every row against DAQP on screened rows", "", intro, "",
         C.table(header, rows),
+        "",
+        f"The first step of a fresh controller from the paper's start ({steps[40]['n']} "
+        "controllers per variant and horizon, alternating, CPU time of the step):",
+        "",
+        C.table(
+            ["Np = Nc", "every row: median / max [ms]", "screened: median / max [ms]", "ratio"],
+            [
+                [
+                    Np,
+                    f"{r['full_ms']:.1f} / {r['full_max_ms']:.1f}",
+                    f"{r['screened_ms']:.1f} / {r['screened_max_ms']:.1f}",
+                    f"{r['ratio']:.2f}",
+                ]
+                for Np, r in steps.items()
+            ],
+        ),
     ]  # fmt: skip
     out = HERE / ("RESULTS_screening-quick.md" if args.quick else "RESULTS_screening.md")
     out.write_text("\n".join(lines) + "\n")
