@@ -427,7 +427,8 @@ def run(quick: bool = False) -> list[C.Section]:
     note = (
         ""
         if cp is not None
-        else "\n\n**CVXPY is not installed**: its columns are skipped (`pip install cvxpy`)."
+        else "\n\n**CVXPY is not installed**: its columns are skipped (`pip install cvxpy`, or "
+        'the bench extra: `pip install -e ".[dev,bench]"`, which `make bench` installs).'
     )
     body = (
         f"The paper's loop ({t_final:g} s per horizon), replayed through each candidate, "
@@ -504,14 +505,15 @@ def run(quick: bool = False) -> list[C.Section]:
             worst_share >= TARGET_PROXSUITE_SHARE,
         ),
     ]
-    if cp is not None:
-        sec.goals.append(
-            (
-                "auvlab >= 5x faster than CVXPY + Clarabel",
-                f"lowest {worst_cvx:.1f}x",
-                worst_cvx >= TARGET_CVXPY_SPEEDUP,
-            )
+    sec.goals.append(
+        (
+            "auvlab >= 5x faster than CVXPY + Clarabel",
+            f"lowest {worst_cvx:.1f}x"
+            if cp is not None
+            else 'not measured: CVXPY is not installed (`pip install -e ".[dev,bench]"`)',
+            cp is not None and worst_cvx >= TARGET_CVXPY_SPEEDUP,
         )
+    )
     return [sec]
 
 
