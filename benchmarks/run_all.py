@@ -136,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
         ]
     for s in sections:
         lines += [f"## {s.title}", "", s.body, "", f"*({s.seconds:.0f} s)*", ""]
+    if not args.quick and not args.only:
+        lines += carried()
     out.write_text("\n".join(lines))
     payload = {
         "command": command,
@@ -149,6 +151,23 @@ def main(argv: list[str] | None = None) -> int:
     out.with_suffix(".json").write_text(json.dumps(_jsonable(payload), indent=1, default=str))
     print(f"[bench] wrote {out} and {out.with_suffix('.json').name} ({total:.0f} s)")
     return 0
+
+
+CARRIED = ("RESULTS_revisions.md",)
+"""Reports of benchmarks that need another revision (run by hand, see their first lines), copied
+into the full report, so that a new full run keeps them."""
+
+
+def carried() -> list[str]:
+    """The CARRIED reports as sections of RESULTS.md (their headings one level down)."""
+    lines: list[str] = []
+    for name in CARRIED:
+        path = HERE / name
+        if path.is_file():
+            for line in path.read_text().splitlines():
+                lines.append("#" + line if line.startswith("#") else line)
+            lines += ["", f"*(recorded in `benchmarks/{name}`)*", ""]
+    return lines
 
 
 if __name__ == "__main__":
