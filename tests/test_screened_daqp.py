@@ -117,6 +117,7 @@ def test_rows_missed_by_the_first_screen_are_added_in_later_rounds(rng, monkeypa
 def test_round_cap_brings_every_row_in(rng, monkeypatch):
     monkeypatch.setattr(exact, "_SCREEN_ROUNDS", 1)
     calls = counting(monkeypatch)
+    capped = 0
     for _ in range(10):
         qp = many_rows_qp(rng, spread=3.0)
         calls.clear()
@@ -124,8 +125,10 @@ def test_round_cap_brings_every_row_in(rng, monkeypatch):
         assert status == "solved" and len(calls) <= 2
         if len(calls) == 2:
             assert calls[1] == qp.G.shape[0]
+            capped += 1
         ref = QPSolver("quadprog").solve(qp)
         assert np.max(np.abs(z - ref.z)) <= 1e-7
+    assert capped >= 1  # the cap was reached (the first screen missed rows)
 
 
 def test_infeasible_rows_fail_screened_or_not(rng):
