@@ -82,8 +82,9 @@ def test_seeded_workspace_is_at_the_solution_of_its_qp(rng):
     s = QPSolver()
     pq = ProxQP(s)
     pq.seed(qp, z, lam_in, lam_box)
-    ws, lo = pq._workspaces[pq._key(qp)]
-    ws.update(qp.P, qp.q, None, None, qp.G, lo, qp.h, qp.lb, qp.ub, update_preconditioner=False)
+    ws, form = pq._workspaces[pq._key(qp)]
+    C, lo, up = pq._rows(qp, form)
+    ws.update(qp.P, qp.q, None, None, C, lo, up, qp.lb, qp.ub, update_preconditioner=False)
     ws.solve()
     assert ws.results.info.status.name == "PROXQP_SOLVED"
     assert ws.results.info.iter <= 1

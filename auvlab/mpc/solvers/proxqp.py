@@ -9,6 +9,11 @@ workspace is created.
 The ProxSuite 0.8.0 traps handled here (the initial-guess mode set before ``init``, an
 ``init`` or ``update`` before every solve, no Ruiz preconditioning, the duality gap checked, a
 failed workspace dropped) are described in ``docs/solver_notes.md``.
+
+Rows that come in pairs ``G_j = −G_i`` (the builder's upper and lower input bounds) are handed to
+ProxQP as one two-sided row ``−h_j <= G_i z <= h_i`` (:class:`RowForm`): ProxQP takes ``l <= C z <=
+u`` natively, and fewer rows make every solve cheaper (14–17 % of the warm solve time on the
+paper's loops at Np = 10 … 160, same iterations and answers; ``docs/design/solver.md``).
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from ...exceptions import SolverError
 from ..qp import CondensedQP
 from .polish import polish
 
-__all__ = ["PROXSUITE_STATUS", "ProxQP", "ProxQPSettings"]
+__all__ = ["PROXSUITE_STATUS", "TWO_SIDED_MIN_SIZE", "ProxQP", "ProxQPSettings", "RowForm"]
 
 PROXSUITE_STATUS: dict[str, str] = {
     "PROXQP_SOLVED": "solved",
@@ -33,6 +38,12 @@ PROXSUITE_STATUS: dict[str, str] = {
 }
 """ProxSuite status names -> auvlab status strings."""
 
+
+TWO_SIDED_MIN_SIZE = 20_000
+"""From this many entries of ``G`` (rows × variables; Np = Nc ≥ 40 on the paper's loop) the
+row pairs go to ProxQP as two-sided rows (:class:`RowForm`). Below it the rows go as they are:
+finding and checking the pairs costs ~10 µs per solve, more than the smaller ProxQP saves
+(Np = 10: 64 → 78 µs per warm solve with pairs; Np = 40: 562 → 538 µs)."""
 
 PRIMAL_DUAL_MIN_VARIABLES = 150
 """From this many variables (Np ≥ 75 with two inputs), ProxQP's workspaces use the primal-dual
@@ -52,6 +63,132 @@ class ProxQPSettings(Protocol):
     polish_gap: float
 
 
+class RowForm:
+    """How a workspace holds the rows ``G z <= h``: each pair ``G_j = −G_i`` as one two-sided row.
+
+    ``keep`` are the rows of ``G`` handed to ProxQP (in their order), ``partner[k]`` the row
+    ``j`` with ``G_j = −G_keep[k]`` exactly, or −1 for a one-sided row; ProxQP's row ``k`` is
+    then ``−h_j <= G_keep[k] z <= h_keep[k]`` (``−inf`` below for a one-sided row). Found once
+    per workspace (:meth:`of`), checked on every later QP of that size (:meth:`holds_for`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> G = np.array([[1.0, 2.0], [0.0, 1.0], [-1.0, -2.0]])
+    >>> form = RowForm.of(G)
+    >>> form.keep.tolist(), form.partner.tolist()
+    ([0, 1], [2, -1])
+    >>> form.bounds(np.array([3.0, 4.0, 5.0]))   # -5 <= z0 + 2 z1 <= 3, z1 <= 4
+    (array([ -5., -inf]), array([3., 4.]))
+    """
+
+    def __init__(self, m: int, keep: np.ndarray, partner: np.ndarray) -> None:
+        self.m = m
+        self.keep = keep
+        self.partner = partner
+        paired = partner >= 0
+        self._all = keep.size == m  # nothing paired: hand G over as it is
+        self._unbounded = np.full(keep.size, -np.inf)  # the lower bounds without pairs
+        # index arrays, or slices (views, no copies) where they are contiguous, as the
+        # builder's rows are: upper input bounds, lower input bounds, state rows
+        self._upper: Any = _as_slice(keep[paired])  # the rows of a pair that ProxQP holds
+        self._lower: Any = _as_slice(partner[paired])  # their partners (lower sides)
+        self._paired: Any = _as_slice(np.flatnonzero(paired))  # their places in ProxQP's rows
+        self._keep: Any = keep
+        lower = partner[paired]
+        if isinstance(self._lower, slice) and lower.size and keep.size + lower.size == m:
+            # every row not kept is in the contiguous block of lower sides: two slices
+            self._keep = (slice(0, int(lower[0])), slice(int(lower[-1]) + 1, m))
+
+    @classmethod
+    def one_sided(cls, m: int) -> RowForm:
+        """Every row as it is (no pairs)."""
+        return cls(m, np.arange(m), np.full(m, -1, dtype=np.intp))
+
+    @classmethod
+    def of(cls, G: np.ndarray) -> RowForm:
+        """The pairs of ``G`` (exact negatives; every row in at most one pair)."""
+        m = G.shape[0]
+        rows = np.ascontiguousarray(G, dtype=float) + 0.0  # + 0.0: -0.0 and 0.0 alike
+        negated = 0.0 - rows
+        where: dict[bytes, list[int]] = {}
+        for i in range(m - 1, -1, -1):  # lists in descending order: pop() takes the first
+            where.setdefault(rows[i].tobytes(), []).append(i)
+        taken = np.zeros(m, dtype=bool)
+        keep, partner = [], []
+        for i in range(m):
+            if taken[i]:
+                continue
+            taken[i] = True
+            j = -1
+            candidates = where.get(negated[i].tobytes(), [])
+            while candidates:
+                c = candidates.pop()
+                if not taken[c]:
+                    j = c
+                    taken[c] = True
+                    break
+            keep.append(i)
+            partner.append(j)
+        return cls(m, np.array(keep, dtype=np.intp), np.array(partner, dtype=np.intp))
+
+    def holds_for(self, G: np.ndarray) -> bool:
+        """Whether ``G`` (of this size) still has these pairs, exactly."""
+        if G.shape[0] != self.m:
+            return False
+        return self._all or not np.any(G[self._upper] + G[self._lower])
+
+    def _kept(self, a: np.ndarray) -> np.ndarray:
+        if self._all:
+            return a
+        if isinstance(self._keep, tuple):
+            first, rest = self._keep
+            return np.concatenate((a[first], a[rest]))
+        return a[self._keep]
+
+    def rows(self, G: np.ndarray) -> np.ndarray:
+        """ProxQP's row matrix ``C``."""
+        return self._kept(G)
+
+    def bounds(self, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """ProxQP's row bounds ``(l, u)``."""
+        if self._all:
+            return self._unbounded, h
+        lo = self._unbounded.copy()
+        lo[self._paired] = -h[self._lower]
+        return lo, self._kept(h)
+
+    @property
+    def pairs(self) -> int:
+        """How many pairs became two-sided rows."""
+        return self.m - self.keep.size
+
+    def expand(self, y: np.ndarray) -> np.ndarray:
+        """The multipliers of the rows of ``G`` (m,) from ProxQP's (> 0: upper side active)."""
+        lam = np.zeros(self.m)
+        lam[self.keep] = np.maximum(y, 0.0)
+        lam[self._lower] = np.maximum(-y[self._paired], 0.0)
+        return lam
+
+    def compress(self, lam: np.ndarray) -> np.ndarray:
+        """ProxQP's row multipliers from those of the rows of ``G`` (the inverse of expand)."""
+        y = np.asarray(lam, dtype=float)[self.keep].copy()
+        y[self._paired] -= lam[self._lower]
+        return y
+
+
+def _form(G: np.ndarray) -> RowForm:
+    """The rows' form of a new workspace: pairs two-sided from TWO_SIDED_MIN_SIZE entries."""
+    return RowForm.of(G) if G.size >= TWO_SIDED_MIN_SIZE else RowForm.one_sided(G.shape[0])
+
+
+def _as_slice(index: np.ndarray) -> slice | np.ndarray:
+    """``index`` as a slice when it is a contiguous ascending range, else as it is."""
+    if index.size and index[-1] - index[0] == index.size - 1 and (np.diff(index) == 1).all():
+        return slice(int(index[0]), int(index[-1]) + 1)
+    return index
+
+
 class ProxQP:
     """ProxQP workspaces by problem size, solved with the settings of their owner.
 
@@ -67,7 +204,7 @@ class ProxQP:
 
         self._pq = proxsuite.proxqp
         self.settings = settings
-        self._workspaces: dict[tuple[int, int, int], tuple[Any, np.ndarray | None]] = {}
+        self._workspaces: dict[tuple[int, int, int], tuple[Any, RowForm | None]] = {}
         self._seeded: set[tuple[int, int, int]] = set()  # seeded, not solved by ProxQP since
 
     def reset(self) -> None:
@@ -84,11 +221,24 @@ class ProxQP:
         """No workspace of this size: none yet since :meth:`reset`, or a failure dropped it."""
         return self._key(qp) not in self._workspaces
 
-    def _create(self, qp: CondensedQP) -> tuple[Any, np.ndarray | None]:
+    @staticmethod
+    def _rows(
+        qp: CondensedQP, form: RowForm | None
+    ) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+        """ProxQP's rows ``(C, l, u)`` of ``qp`` in ``form`` (None without rows)."""
+        if form is None or qp.G is None or qp.h is None:
+            return None, None, None
+        lo, up = form.bounds(qp.h)
+        return form.rows(qp.G), lo, up
+
+    def _create(self, qp: CondensedQP, form: RowForm | None = None) -> tuple[Any, RowForm | None]:
         """A new workspace initialised with ``qp`` (``init``; not solved), stored by size."""
         pq, opt = self._pq, self.settings
-        n, n_eq, n_in = key = self._key(qp)
-        lo = None if qp.G is None else np.full(n_in, -np.inf)  # one-sided rows
+        n, n_eq, _ = key = self._key(qp)
+        if form is None and qp.G is not None:
+            form = _form(qp.G)
+        C, lo, up = self._rows(qp, form)
+        n_in = 0 if C is None else C.shape[0]
         # Long horizons: the primal-dual factorisation. ProxSuite's automatic choice takes the
         # primal one (H + Cᵀ C / μ, rebuilt at every change of μ) at every size of this problem,
         # which was 2x slower per warm solve at Np = 160 (docs/design/solver.md). Below
@@ -123,11 +273,11 @@ class ProxQP:
             else pq.InitialGuess.NO_INITIAL_GUESS
         )
         ws.init(
-            qp.P, qp.q, qp.A, qp.b, qp.G, lo, qp.h, qp.lb, qp.ub,
+            qp.P, qp.q, qp.A, qp.b, C, lo, up, qp.lb, qp.ub,
             compute_preconditioner=False,
         )  # fmt: skip
-        self._workspaces[key] = (ws, lo)
-        return ws, lo
+        self._workspaces[key] = (ws, form)
+        return ws, form
 
     def seed(self, qp: CondensedQP, z: np.ndarray, lam_in: np.ndarray, lam_box: np.ndarray) -> None:
         """Make ``qp``'s workspace warm from an exact solution, without running ProxQP.
@@ -143,9 +293,10 @@ class ProxQP:
         """
         if not self.settings.warm_start or qp.A is not None:
             return
-        ws, _ = self._create(qp)
+        ws, form = self._create(qp)
+        y = np.zeros(0) if form is None else form.compress(lam_in)
         ws.results.x = np.asarray(z, dtype=float).copy()
-        ws.results.z = np.concatenate([lam_in, lam_box]).astype(float)
+        ws.results.z = np.concatenate([y, lam_box]).astype(float)
         self._seeded.add(self._key(qp))
 
     def solve(self, qp: CondensedQP) -> tuple[np.ndarray | None, str, int, bool]:
@@ -158,14 +309,23 @@ class ProxQP:
         """
         opt = self.settings
         key = self._key(qp)
-        n_eq, n_in = key[1], key[2]
-        ws, lo = self._workspaces.get(key, (None, None))
+        n_eq = key[1]
+        ws, form = self._workspaces.get(key, (None, None))
+        if ws is not None and form is not None and (qp.G is None or not form.holds_for(qp.G)):
+            ws = form = None  # other rows of the same size: a new workspace
+        if ws is None and qp.G is not None:
+            form = _form(qp.G)
+        C, lo, up = self._rows(qp, form)
+        if form is not None and form.pairs and lo is not None and bool(np.any(lo > up)):
+            # a pair with −h_j > h_i: no z has both G_i z <= h_i and −G_i z <= h_j
+            self._workspaces.pop(key, None)
+            return None, "infeasible", 0, False
         try:
             if ws is None:
-                ws, lo = self._create(qp)
+                ws, form = self._create(qp, form)
             else:
                 ws.update(
-                    qp.P, qp.q, qp.A, qp.b, qp.G, lo, qp.h, qp.lb, qp.ub,
+                    qp.P, qp.q, qp.A, qp.b, C, lo, up, qp.lb, qp.ub,
                     update_preconditioner=False,
                 )  # fmt: skip
             ws.solve()
@@ -190,7 +350,9 @@ class ProxQP:
             )
         ):
             lam = np.asarray(ws.results.z, dtype=float)
-            zp = polish(qp, lam[:n_in], lam[n_in:])
+            k = 0 if C is None else C.shape[0]
+            lam_in = np.zeros(0) if form is None else form.expand(lam[:k])
+            zp = polish(qp, lam_in, lam[k:])
             if zp is None:
                 status = "inaccurate"
             else:
