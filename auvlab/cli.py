@@ -306,7 +306,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         previous = {}
     try:
         with OutputLock(out, "--out"):
-            # the figures' imports (pyplot, about half a second) while the workers compute
+            # the figures' imports (pyplot, about half a second) on a core the workers left free
             pyplot = functools.partial(importlib.import_module, "matplotlib.pyplot")
             result = paper.run(
                 scenario, progress=not args.no_progress, jobs=args.jobs, while_waiting=pyplot

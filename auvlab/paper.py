@@ -600,8 +600,10 @@ def run(
         same deterministic computation. On a machine with spare cores, the per-step timings
         recorded in the results are those of the parallel runs.
     while_waiting : callable, optional
-        With ``jobs > 1``: called once in this process as soon as every horizon has been handed
-        to a worker, while they compute (``auvlab paper`` imports its plotting code there).
+        With ``jobs > 1``: called once in this process, while the workers compute, when every
+        horizon has been handed to a worker and a CPU core is free of them (with a worker per
+        core: when the first one has ended), so that it does not slow a worker down
+        (``auvlab paper`` imports its plotting code there).
 
     Returns
     -------
@@ -676,7 +678,9 @@ def _run_parallel(
                 send.close()
                 alive_r.close()
                 running[recv] = (Np, proc, alive_w)
-            if while_waiting is not None and not pending:  # after the last fork
+            if while_waiting is not None and not pending and len(running) < _cores():
+                # after the last fork, on a core no worker uses (with one core per worker,
+                # once the first worker has ended): it would slow a worker down otherwise
                 while_waiting()
                 while_waiting = None
             for conn in cast("list[Connection]", wait(list(running))):
@@ -704,6 +708,14 @@ def _run_parallel(
     finally:
         _stop_workers(running)
     return out
+
+
+def _cores() -> int:
+    """The CPU cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 def _start_method() -> str:

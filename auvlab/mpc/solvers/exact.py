@@ -87,7 +87,7 @@ def solve_exact_dual(
                 screen = meq == 0 and m * n >= SCREEN_MIN_SIZE
             if screen and meq == 0 and m:
                 return _daqp_screened(qp, G, h)
-            x, lam, flag, iters = _daqp(qp, np.vstack([G, A]), h, b)
+            x, lam, flag, iters = _daqp(qp, np.vstack([G, A]) if meq else G, h, b)
             if flag <= 0:
                 return None, "failed", None, None
             duals = (lam[n : n + m], lam[:n]) if meq == 0 and lam.shape == (n + m,) else None
@@ -121,14 +121,12 @@ def _daqp(
 
     Returns (x, lam, exit flag, iterations): lam has the bounds' multipliers first.
     """
-    from ctypes import c_int
-
     import daqp
 
     n, m, meq = qp.n, h.shape[0], b.shape[0]
     upper = np.concatenate([np.minimum(qp.ub, _NO_BOUND), h, b])
     lower = np.concatenate([np.maximum(qp.lb, -_NO_BOUND), np.full(m, -_NO_BOUND), b])
-    sense = np.zeros(n + m + meq, dtype=c_int)
+    sense = np.zeros(n + m + meq, dtype=np.intc)  # C int (dtype=ctypes.c_int: 10 µs more)
     sense[n + m :] = 5  # equality rows: active and immutable
     x, _, flag, info = daqp.solve(
         qp.P, qp.q, rows, upper, lower, sense, primal_tol=_PRIMAL_TOL, dual_tol=1e-12

@@ -86,9 +86,11 @@ class RowForm:
         self.m = m
         self.keep = keep
         self.partner = partner
-        paired = partner >= 0
         self._all = keep.size == m  # nothing paired: hand G over as it is
         self._unbounded = np.full(keep.size, -np.inf)  # the lower bounds without pairs
+        if self._all:  # (a cold step makes one: nothing more to prepare)
+            return
+        paired = partner >= 0
         # index arrays, or slices (views, no copies) where they are contiguous, as the
         # builder's rows are: upper input bounds, lower input bounds, state rows
         self._upper: Any = _as_slice(keep[paired])  # the rows of a pair that ProxQP holds
@@ -103,7 +105,7 @@ class RowForm:
     @classmethod
     def one_sided(cls, m: int) -> RowForm:
         """Every row as it is (no pairs)."""
-        return cls(m, np.arange(m), np.full(m, -1, dtype=np.intp))
+        return cls(m, np.arange(m), np.full(m, -1, dtype=np.intp))  # ~2 µs
 
     @classmethod
     def of(cls, G: np.ndarray) -> RowForm:
@@ -165,6 +167,8 @@ class RowForm:
 
     def expand(self, y: np.ndarray) -> np.ndarray:
         """The multipliers of the rows of ``G`` (m,) from ProxQP's (> 0: upper side active)."""
+        if self._all:
+            return np.asarray(y, dtype=float)
         lam = np.zeros(self.m)
         lam[self.keep] = np.maximum(y, 0.0)
         lam[self._lower] = np.maximum(-y[self._paired], 0.0)
@@ -172,6 +176,8 @@ class RowForm:
 
     def compress(self, lam: np.ndarray) -> np.ndarray:
         """ProxQP's row multipliers from those of the rows of ``G`` (the inverse of expand)."""
+        if self._all:
+            return np.asarray(lam, dtype=float)
         y = np.asarray(lam, dtype=float)[self.keep].copy()
         y[self._paired] -= lam[self._lower]
         return y
