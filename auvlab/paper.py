@@ -705,6 +705,8 @@ def _run_parallel(
                     print(
                         f"Np = {Np}: done after {time.perf_counter() - t0:.1f} s", file=sys.stderr
                     )
+        if while_waiting is not None:  # the last workers ended together: now, then
+            while_waiting()
     finally:
         _stop_workers(running)
     return out

@@ -160,6 +160,29 @@ def test_cli_rejects_bad_flags_without_traceback(argv, message, capsys, tmp_path
     assert message in err and "Traceback" not in err
 
 
+@pytest.mark.parametrize("cores", [1, 2, 8])
+def test_while_waiting_is_called_once_while_workers_run(monkeypatch, cores):
+    """The hook (``auvlab paper``: pyplot's import) runs once per parallel run, when a core is
+    free of workers (at once with spare cores; after the first worker with one per core; after
+    the last ones when there is never a free core), and not at all with jobs = 1."""
+    monkeypatch.setattr(paper, "_cores", lambda: cores)
+    running_then: list[int] = []
+
+    def hook() -> None:
+        import multiprocessing
+
+        running_then.append(len(multiprocessing.active_children()))
+
+    paper.run(horizons=(5, 10, 20), t_final=2.0, jobs=2, while_waiting=hook)
+    assert len(running_then) == 1
+    if cores == 8:  # spare cores: right after the last fork, both workers still running
+        assert running_then[0] >= 1
+    if cores == 1:  # never a free core: after every worker ended
+        assert running_then[0] == 0
+    paper.run(horizons=(5,), t_final=1.0, jobs=1, while_waiting=hook)
+    assert len(running_then) == 1
+
+
 def test_parallel_horizons_give_the_same_results_as_sequential():
     """jobs > 1 runs each horizon in its own process: the same deterministic computation."""
     seq = paper.run(horizons=(10, 5, 20), t_final=4.0, jobs=1)
