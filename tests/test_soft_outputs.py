@@ -57,3 +57,34 @@ def test_paper_controller_reports_the_margin():
     np.testing.assert_allclose(mpc.builder.slack_scale, [11.0, np.deg2rad(30.0)])  # z, θ
     _, info = mpc.step(x0, u0)
     assert info.penalty_exact is True and info.penalty_margin is not None
+
+
+def _pinned(penalty):
+    """x⁺ = x + u, one soft output x ≤ 1 with the reference beyond it: the bound is active at
+    zero slack when the penalty is large enough, and relaxed below the exact penalty."""
+    return auv.LinearMPC(
+        [[1.0]], [[1.0]], Np=4, Q=[1.0], R=[0.01], x_ref=[3.0], du_min=[-0.5], du_max=[0.5],
+        state_index=[0], x_max=[1.0], soft=True, penalty=penalty, solver="daqp",
+    )  # fmt: skip
+
+
+def test_the_margin_is_the_distance_to_the_exact_penalty():
+    """The margin m says how far ρ is above the smallest exact penalty ρ* = ρ (1 − m): a
+    controller with a penalty a little above ρ* keeps the slack at zero, one a little below
+    relaxes the bound (the exact-penalty theorem; independent of how m is computed)."""
+    _, info = _pinned(1e3).step([0.9], [0.0])
+    assert info.success and info.slacks[0] <= 1e-9
+    m = info.penalty_margin
+    assert m is not None and 0.0 < m < 1.0  # the soft row is active: m comes from multipliers
+    rho_star = 1e3 * (1.0 - m)
+    _, above = _pinned(1.05 * rho_star).step([0.9], [0.0])
+    _, below = _pinned(0.95 * rho_star).step([0.9], [0.0])
+    assert above.slacks[0] <= 1e-9
+    assert below.slacks[0] > 1e-6
+
+
+def test_the_margin_is_one_when_no_soft_row_is_active():
+    mpc = _pinned(1e3)
+    mpc.set_reference([0.0])  # toward the interior: the bound x ≤ 1 is not reached
+    _, info = mpc.step([0.2], [0.0])
+    assert info.success and info.penalty_margin == 1.0

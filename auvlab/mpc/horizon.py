@@ -246,13 +246,13 @@ class RecedingHorizon:
         exact: bool | None = None
         z_sol = getattr(res, "z", None)
         if success and qp.n_slack and z_sol is not None and np.shape(z_sol) == (qp.n,):
-            slacks = tuple(float(v) for v in qp.slacks(z_sol))
+            slacks = tuple(qp.slacks(z_sol).tolist())
             chk = exact_penalty_check(qp, z_sol, self.builder._x_output, self.problem.penalty)
             margin, exact = chk.margin, chk.exact
         u_new = u_prev + du_plan[0]
         dU = du_plan.reshape(-1)
         X = (X_free + S @ dU).reshape(Np, -1).T
-        U = (u_prev[:, None] + np.cumsum(du_plan, axis=0).T).reshape(nu, Nc)
+        U = np.cumsum(du_plan, axis=0).T + u_prev[:, None]  # (nu, Nc)
         info = StepInfo(
             status=status,
             success=success,

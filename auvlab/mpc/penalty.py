@@ -82,13 +82,15 @@ def exact_penalty_check(
     if ns == 0 or qp.G is None:
         return PenaltyCheck(1.0, (), True)
     s = np.asarray(z)[nd : nd + ns]
-    relaxed = tuple(int(j) for j in np.flatnonzero(s > 1e-9))
+    relaxed = tuple(np.flatnonzero(s > 1e-9).tolist())
     G, h = qp.G, qp.h
     m_x = row_output.size
-    slack_rows = np.arange(G.shape[0] - m_x, G.shape[0])
-    active = np.flatnonzero(h - G @ z <= _ACTIVE)
+    first = G.shape[0] - m_x  # the soft (state) rows are the last m_x
     margin = 1.0
-    if active.size and active[-1] >= slack_rows[0]:  # a soft row is active (sorted rows)
+    # the multipliers only when a soft row is active (at every step: the state rows alone first)
+    if m_x and bool((h[first:] - G[first:] @ z <= _ACTIVE).any()):
+        slack_rows = np.arange(first, G.shape[0])
+        active = np.flatnonzero(h - G @ z <= _ACTIVE)
         lb_act = np.flatnonzero(z - qp.lb <= _ACTIVE / np.maximum(qp._unit, 1e-300))
         ub_act = np.flatnonzero(qp.ub - z <= _ACTIVE / np.maximum(qp._unit, 1e-300))
         n = z.size
