@@ -79,7 +79,7 @@ def exact_penalty_check(
         ρ.
     """
     nd, ns = qp.n_du, qp.n_slack
-    if ns == 0 or qp.G is None:
+    if ns == 0 or qp.G is None or qp.h is None:
         return PenaltyCheck(1.0, (), True)
     s = np.asarray(z)[nd : nd + ns]
     relaxed = tuple(np.flatnonzero(s > 1e-9).tolist())
