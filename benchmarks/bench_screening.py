@@ -61,9 +61,9 @@ def rows_kept(qp) -> int:
     kept: list[int] = []
     real = exact._daqp
 
-    def spy(q, rows, h, b):
+    def spy(q, rows, h, b, working=None):
         kept.append(rows.shape[0])
-        return real(q, rows, h, b)
+        return real(q, rows, h, b, working)
 
     exact._daqp = spy
     try:

@@ -56,9 +56,9 @@ def counting(monkeypatch):
     calls: list[int] = []
     real = exact._daqp
 
-    def spy(qp, rows, h, b):
+    def spy(qp, rows, h, b, working=None):
         calls.append(rows.shape[0])
-        return real(qp, rows, h, b)
+        return real(qp, rows, h, b, working)
 
     monkeypatch.setattr(exact, "_daqp", spy)
     return calls
@@ -176,3 +176,67 @@ def test_paper_cold_first_step_at_np_80_is_screened_and_equals_quadprog(monkeypa
     move = (u_new - u)[list(mpc.input_indices)] / qp.scale[:2]
     assert np.max(np.abs(move - z_q[:2])) <= 1e-6
     assert np.max(np.abs(move - QPSolver("daqp").solve(qp).z[:2])) <= 1e-6
+
+
+def _paper_first_qp(Np):
+    from auvlab.paper import PaperScenario
+
+    sc = PaperScenario()
+    x, u = sc.initial_condition()
+    mpc = sc.controller(Np)
+    captured = []
+    real = mpc.solver.solve
+    mpc.solver.solve = lambda qp: captured.append(qp) or real(qp)
+    mpc.step(x, u)
+    return captured[0]
+
+
+def test_later_rounds_start_from_the_last_working_set(rng, monkeypatch):
+    """Hot rounds (each from the working set the round before ended with) give the answer and
+    the multipliers of cold rounds (each from an empty working set) with fewer iterations in
+    all, on the paper's cold first QP at Np = 160 (two rounds) and random QPs of several."""
+    calls = counting(monkeypatch)
+    qps = [_paper_first_qp(160)] + [many_rows_qp(rng, spread=3.0) for _ in range(6)]
+    several = total_h = total_c = paper_rounds = 0
+    for qp in qps:
+        calls.clear()
+        z_h, st_h, (li_h, lb_h), it_h = solve_exact_dual(qp, "daqp", screen=True)
+        rounds = len(calls)
+        monkeypatch.setattr(exact, "_HOT_ROUNDS", False)
+        z_c, st_c, (li_c, lb_c), it_c = solve_exact_dual(qp, "daqp", screen=True)
+        monkeypatch.setattr(exact, "_HOT_ROUNDS", True)
+        assert st_h == st_c == "solved"
+        np.testing.assert_allclose(z_h, z_c, rtol=0, atol=1e-10)
+        scale = 1.0 + np.abs(li_c).max() + np.abs(lb_c).max()
+        np.testing.assert_allclose(li_h, li_c, rtol=0, atol=1e-8 * scale)
+        np.testing.assert_allclose(lb_h, lb_c, rtol=0, atol=1e-8 * scale)
+        if rounds >= 2:
+            several += 1
+            total_h, total_c = total_h + it_h, total_c + it_c
+            if qp is qps[0]:  # the paper's QP: the second round nearly done at its start
+                assert it_h < 0.8 * it_c
+                paper_rounds = rounds
+    assert several >= 2 and paper_rounds >= 2
+    assert total_h < total_c  # (a random QP may take one more: old constraints leave first)
+
+
+def test_a_working_set_daqp_refuses_is_retried_from_an_empty_one(rng, monkeypatch):
+    """Every bound and row flagged active (more than n: DAQP refuses to start there): the round
+    is solved again from an empty working set, and the answer is still the QP's minimizer."""
+
+    def everything(lam, keep, grown, n):
+        return np.ones(n + grown.size, dtype=np.intc)
+
+    monkeypatch.setattr(exact, "_working_set", everything)
+    calls = counting(monkeypatch)
+    for _ in range(10):
+        qp = many_rows_qp(rng, spread=3.0)
+        calls.clear()
+        z, status, _, _ = solve_exact_dual(qp, "daqp", screen=True)
+        assert status == "solved"
+        ref = QPSolver("quadprog").solve(qp)
+        assert np.max(np.abs(z - ref.z)) <= 1e-7
+        if len(calls) >= 3:  # a refused round and its retry, after the first round
+            break
+    else:
+        pytest.fail("no random QP needed a second round")

@@ -30,6 +30,9 @@ solves with screened rows (:func:`solve_exact_dual`)."""
 _SCREEN_ROUNDS = 8
 """Rounds of row screening before DAQP gets every row at once."""
 
+_ACTIVE, _LOWER = 1, 2
+"""DAQP's constraint flags (``sense``): in the working set; at its lower side."""
+
 _PRIMAL_TOL = 1e-10
 """DAQP's primal tolerance (as through qpsolvers); also the violation that brings a row in."""
 
@@ -115,10 +118,16 @@ def solve_exact_dual(
 
 
 def _daqp(
-    qp: CondensedQP, rows: np.ndarray, h: np.ndarray, b: np.ndarray
+    qp: CondensedQP,
+    rows: np.ndarray,
+    h: np.ndarray,
+    b: np.ndarray,
+    working: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, int, int]:
     """DAQP on ``qp``'s bounds and ``rows`` (inequalities ``h``, then equalities ``b``).
 
+    ``working``: DAQP's flags of the bounds and inequality rows (n + m,) to start from (the
+    constraints flagged ``_ACTIVE`` form its initial working set), else an empty one.
     Returns (x, lam, exit flag, iterations): lam has the bounds' multipliers first.
     """
     import daqp
@@ -127,6 +136,8 @@ def _daqp(
     upper = np.concatenate([np.minimum(qp.ub, _NO_BOUND), h, b])
     lower = np.concatenate([np.maximum(qp.lb, -_NO_BOUND), np.full(m, -_NO_BOUND), b])
     sense = np.zeros(n + m + meq, dtype=np.intc)  # C int (dtype=ctypes.c_int: 10 µs more)
+    if working is not None:
+        sense[: n + m] = working
     sense[n + m :] = 5  # equality rows: active and immutable
     x, _, flag, info = daqp.solve(
         qp.P, qp.q, rows, upper, lower, sense, primal_tol=_PRIMAL_TOL, dual_tol=1e-12
@@ -149,8 +160,12 @@ def _daqp_screened(
     keep = np.flatnonzero(G @ z0 - h > _PRIMAL_TOL) if np.isfinite(z0).all() else empty
     keep = keep.astype(np.intp)
     iterations = rounds = 0
+    working = None
     while True:
-        x, lam, flag, iters = _daqp(qp, G[keep], h[keep], empty)
+        x, lam, flag, iters = _daqp(qp, G[keep], h[keep], empty, working)
+        if flag <= 0 and working is not None:  # not from that working set: from an empty one
+            iterations += iters
+            x, lam, flag, iters = _daqp(qp, G[keep], h[keep], empty)
         iterations += iters
         rounds += 1
         if flag <= 0:
@@ -160,4 +175,29 @@ def _daqp_screened(
             lam_in = np.zeros(m)
             lam_in[keep] = lam[n:]
             return x, "solved", (lam_in, lam[:n].copy()), iterations
-        keep = np.arange(m) if rounds == _SCREEN_ROUNDS else np.union1d(keep, new)
+        grown = np.arange(m) if rounds == _SCREEN_ROUNDS else np.union1d(keep, new)
+        working = _working_set(lam, keep, grown, n) if _HOT_ROUNDS else None
+        keep = grown
+
+
+_HOT_ROUNDS = True
+"""Start each screening round after the first from the working set the round before ended
+with (its constraints with a non-zero multiplier; the rows added are outside it), instead of an
+empty one: a second round of the first QP at Np = Nc = 160 then took 8 DAQP iterations instead
+of 162 (its first 155), the same answer to 2e-14; the solve 15 % faster (28 against 33 ms: DAQP's
+set-up still adds the working set's ~150 constraints one by one)."""
+
+
+def _working_set(lam: np.ndarray, keep: np.ndarray, grown: np.ndarray, n: int) -> np.ndarray:
+    """DAQP's flags on the bounds and the rows ``grown`` for the active set of a round.
+
+    ``lam`` are that round's multipliers (bounds first: > 0 upper side, < 0 lower side; then
+    the rows ``keep``, a subset of ``grown``, both sorted).
+    """
+    working = np.zeros(n + grown.size, dtype=np.intc)
+    box = lam[:n]
+    working[:n][box > 0] = _ACTIVE
+    working[:n][box < 0] = _ACTIVE | _LOWER
+    rows = keep[lam[n:] > 0]
+    working[n + np.searchsorted(grown, rows)] = _ACTIVE
+    return working
