@@ -210,6 +210,17 @@ def table(header: Sequence[str], rows: Iterable[Sequence[object]]) -> str:
     return "\n".join(lines)
 
 
+def write_report(stem: str, lines: Sequence[str], quick: bool = False) -> int:
+    """Write ``lines`` to ``benchmarks/<stem>.md`` (``<stem>-quick.md`` for a quick run), print
+    its path and return 0 (the exit status of a benchmark's ``main``)."""
+    from pathlib import Path
+
+    out = Path(__file__).resolve().parent / (f"{stem}-quick.md" if quick else f"{stem}.md")
+    out.write_text("\n".join(lines) + "\n")
+    print(out)
+    return 0
+
+
 def goal(ok: bool) -> str:
     """'met' / 'not met' for a goal line (reported, never asserted)."""
     return "met" if ok else "**not met**"

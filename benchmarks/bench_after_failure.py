@@ -29,8 +29,8 @@ import argparse
 import dataclasses
 import sys
 import time
-from pathlib import Path
 
+import _common as C
 import numpy as np
 from threadpoolctl import threadpool_limits
 
@@ -38,7 +38,6 @@ import auvlab.paper as paper
 from auvlab.mpc.solvers import QPSolver
 from auvlab.simulate import simulate_closed_loop
 
-HERE = Path(__file__).resolve().parent
 LOOPS = (("literal", 10), ("literal", 20), ("motions_rotations", 10))
 
 
@@ -134,10 +133,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{rt['fallback']} | {r['prox_iterations']} | {r['qp_ms']:.0f} | "
                 f"{r['qp_max_ms']:.1f} | {r['worst']:.1e} | {r['qp_ms'] / base:.2f} |"
             )
-    out = HERE / ("RESULTS_after_failure-quick.md" if args.quick else "RESULTS_after_failure.md")
-    out.write_text("\n".join(lines) + "\n")
-    print(out)
-    return 0
+    return C.write_report("RESULTS_after_failure", lines, args.quick)
 
 
 if __name__ == "__main__":

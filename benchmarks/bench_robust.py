@@ -26,6 +26,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import _common as C
+
 HERE = Path(__file__).resolve().parent
 TOP = HERE.parent
 BASE = "e89e052"
@@ -88,10 +90,7 @@ def main(argv: list[str] | None = None) -> int:
             f"| {b[1] / c[1]:.2f} |"
         )
     lines += ["", f"Median ratio: **{cpu:.2f}× CPU**, {wall:.2f}× wall."]
-    out = HERE / "RESULTS_robust.md"
-    out.write_text("\n".join(lines) + "\n")
-    print(out)
-    return 0
+    return C.write_report("RESULTS_robust", lines)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import _common as C
 import numpy as np
@@ -35,7 +34,6 @@ from auvlab.mpc.solvers.exact import solve_exact_dual
 from auvlab.paper import PaperScenario
 from auvlab.simulate import simulate_closed_loop
 
-HERE = Path(__file__).resolve().parent
 HORIZONS = (20, 40, 80, 160)
 
 
@@ -191,10 +189,7 @@ def main(argv: list[str] | None = None) -> int:
             ],
         ),
     ]  # fmt: skip
-    out = HERE / ("RESULTS_screening-quick.md" if args.quick else "RESULTS_screening.md")
-    out.write_text("\n".join(lines) + "\n")
-    print(out)
-    return 0
+    return C.write_report("RESULTS_screening", lines, args.quick)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import _common as C
 import numpy as np
@@ -35,7 +34,6 @@ from auvlab.mpc.solvers.exact import solve_exact_dual
 from auvlab.paper import PaperScenario
 from auvlab.simulate import simulate_closed_loop
 
-HERE = Path(__file__).resolve().parent
 HORIZONS = (10, 20, 40, 80, 160)
 NEVER = np.iinfo(np.int64).max
 
@@ -153,10 +151,7 @@ def main(argv: list[str] | None = None) -> int:
         "# ProxQP: one-sided rows against two-sided row pairs", "", intro, "",
         C.table(header, rows),
     ]  # fmt: skip
-    out = HERE / ("RESULTS_two_sided-quick.md" if args.quick else "RESULTS_two_sided.md")
-    out.write_text("\n".join(lines) + "\n")
-    print(out)
-    return 0
+    return C.write_report("RESULTS_two_sided", lines, args.quick)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_cold_start import references as exact  # DAQP, quadprog and Clarabel answers
 
 from auvlab.mpc import CondensedQP, QPSolver
 from auvlab.mpc.solvers import proxqp
@@ -49,15 +50,6 @@ def two_sided_qp(rng, n=10, pairs=8, singles=6, width=0.6):
         P=P, q=q, G=G, h=h, A=None, b=None, lb=-np.ones(n), ub=np.ones(n), n_du=n,
         n_slack=0, scale=np.ones(n),
     )  # fmt: skip
-
-
-def exact(qp):
-    out = []
-    for name in ("daqp", "quadprog", "clarabel"):
-        res = QPSolver(name).solve(qp)
-        assert res.success, name
-        out.append(res.z)
-    return out
 
 
 def test_row_form_finds_exact_negatives_once_each():
