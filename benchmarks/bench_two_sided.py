@@ -57,7 +57,6 @@ def measure(qps: list, ctrl, repeats: int) -> dict:
     failed = {False: 0, True: 0}
     rows = {}
     worst = 0.0
-    rate = 1.0  # the QP's variables are the moves over the rate limit already
     try:
         for r in range(repeats):
             solvers = {paired: proxqp.ProxQP(ctrl.solver) for paired in (False, True)}
@@ -83,7 +82,8 @@ def measure(qps: list, ctrl, repeats: int) -> dict:
                         assert st == "solved" and duals is not None
                         solvers[paired].seed(qp, z[paired], *duals)
                 nu = ctrl.nu
-                worst = max(worst, float(np.max(np.abs(z[True][:nu] - z[False][:nu]) / rate)))
+                # z is ΔU over the rate limit: the first moves in units of the rate limit
+                worst = max(worst, float(np.max(np.abs(z[True][:nu] - z[False][:nu]))))
     finally:
         proxqp.TWO_SIDED_MIN_SIZE = default
     one, two = np.array(cpu[False]), np.array(cpu[True])
