@@ -135,7 +135,7 @@ def _daqp(
     n, m, meq = qp.n, h.shape[0], b.shape[0]
     upper = np.concatenate([np.minimum(qp.ub, _NO_BOUND), h, b])
     lower = np.concatenate([np.maximum(qp.lb, -_NO_BOUND), np.full(m, -_NO_BOUND), b])
-    sense = np.zeros(n + m + meq, dtype=np.intc)  # C int (dtype=ctypes.c_int: 10 µs more)
+    sense = np.zeros(n + m + meq, dtype=np.intc)  # C int (dtype=ctypes.c_int: 3 µs more)
     if working is not None:
         sense[: n + m] = working
     sense[n + m :] = 5  # equality rows: active and immutable
