@@ -13,8 +13,8 @@ failed workspace dropped) are described in ``docs/solver_notes.md``.
 Rows that come in pairs ``G_j = −G_i`` (the builder's upper and lower input bounds) are handed to
 ProxQP as one two-sided row ``−h_j <= G_i z <= h_i`` (:class:`RowForm`): ProxQP takes ``l <= C z <=
 u`` natively, and fewer rows make each warm solve cheaper from ``TWO_SIDED_MIN_SIZE`` entries of
-``G`` (``benchmarks/RESULTS_two_sided.md``: same iterations and answers, 1.05× at Np = 20, 1.08× at
-40, 1.14× at 160; 0.84× at Np = 10, where checking the pairs costs more than it saves).
+``G`` (``benchmarks/RESULTS_two_sided.md``: same iterations and answers, 1.06× at Np = 20, 1.07× at
+40, 1.11× at 160; 0.83× at Np = 10, where checking the pairs costs more than it saves).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ TWO_SIDED_MIN_SIZE = 4_000
 """From this many entries of ``G`` (rows × variables; Np = Nc ≥ 20 on the paper's loop) the
 row pairs go to ProxQP as two-sided rows (:class:`RowForm`). Below it the rows go as they are:
 checking the pairs and copying the rows costs ~10 µs per solve, more than the smaller ProxQP
-saves at Np = 10 (73 against 62 µs per warm solve, ``benchmarks/RESULTS_two_sided.md``)."""
+saves at Np = 10 (73 against 61 µs per warm solve, ``benchmarks/RESULTS_two_sided.md``)."""
 
 PRIMAL_DUAL_MIN_VARIABLES = 150
 """From this many variables (Np ≥ 75 with two inputs), ProxQP's workspaces use the primal-dual
