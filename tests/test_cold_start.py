@@ -71,16 +71,10 @@ def test_cold_route_then_seeded_proxqp_agree_with_three_exact_solvers(rng, dupli
     assert n_proxsuite >= 12  # after the cold QP, ProxQP answers (warm from the seed)
 
 
-def test_seeded_workspace_is_at_the_solution_of_its_qp(rng):
-    """Seeding with DAQP's primal and multipliers (ProxQP's sign convention) leaves nothing to
-    do: ProxQP, solving the same QP from the seed, stops after at most one iteration."""
-    qp = random_qp(rng)
-    z, status, duals, _ = solve_exact_dual(qp, "daqp")
-    assert status == "solved" and duals is not None
-    lam_in, lam_box = duals
-    assert (lam_box != 0).sum() + (lam_in != 0).sum() >= 3  # a QP with active constraints
-    s = QPSolver()
-    pq = ProxQP(s)
+def assert_seed_is_the_solution(qp, z, lam_in, lam_box):
+    """A workspace seeded with (z, multipliers), updated with the same QP and solved, stops
+    after at most one iteration at z."""
+    pq = ProxQP(QPSolver())
     pq.seed(qp, z, lam_in, lam_box)
     ws, form = pq._workspaces[pq._key(qp)]
     C, lo, up = pq._rows(qp, form)
@@ -89,6 +83,17 @@ def test_seeded_workspace_is_at_the_solution_of_its_qp(rng):
     assert ws.results.info.status.name == "PROXQP_SOLVED"
     assert ws.results.info.iter <= 1
     np.testing.assert_allclose(np.asarray(ws.results.x), z, rtol=0, atol=1e-9)
+
+
+def test_seeded_workspace_is_at_the_solution_of_its_qp(rng):
+    """Seeding with DAQP's primal and multipliers (ProxQP's sign convention) leaves nothing to
+    do: ProxQP, solving the same QP from the seed, stops after at most one iteration."""
+    qp = random_qp(rng)
+    z, status, duals, _ = solve_exact_dual(qp, "daqp")
+    assert status == "solved" and duals is not None
+    lam_in, lam_box = duals
+    assert (lam_box != 0).sum() + (lam_in != 0).sum() >= 3  # a QP with active constraints
+    assert_seed_is_the_solution(qp, z, lam_in, lam_box)
     # and a cold ProxQP on the same QP needs many more
     cold = ProxQP(QPSolver(warm_start=False))
     cold.solve(qp)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_cold_start import assert_seed_is_the_solution
 from test_cold_start import references as exact  # DAQP, quadprog and Clarabel answers
 
 from auvlab.mpc import CondensedQP, QPSolver
@@ -119,18 +120,16 @@ def test_two_sided_multipliers_equal_daqps_and_polish_certifies_them(pairs_at_an
 
 
 def test_seeded_two_sided_workspace_is_at_the_solution(pairs_at_any_size, rng):
-    qp = two_sided_qp(rng)
-    z, status, (lam_in, lam_box), _ = solve_exact_dual(qp, "daqp")
-    assert status == "solved"
-    pq = ProxQP(QPSolver())
-    pq.seed(qp, z, lam_in, lam_box)
-    ws, form = pq._workspaces[pq._key(qp)]
-    C, lo, up = pq._rows(qp, form)
-    ws.update(qp.P, qp.q, None, None, C, lo, up, qp.lb, qp.ub, update_preconditioner=False)
-    ws.solve()
-    assert ws.results.info.status.name == "PROXQP_SOLVED"
-    assert ws.results.info.iter <= 1
-    np.testing.assert_allclose(np.asarray(ws.results.x), z, rtol=0, atol=1e-9)
+    """The exact multipliers compressed into the two-sided rows (a lower side active, so that
+    its sign flips) seed a workspace that is already at the solution."""
+    for _ in range(20):
+        qp = two_sided_qp(rng)
+        z, status, (lam_in, lam_box), _ = solve_exact_dual(qp, "daqp")
+        if status == "solved" and (lam_in[qp.G.shape[0] - 8 :] > 1e-6).any():
+            break
+    else:
+        pytest.fail("no random QP with an active lower side")
+    assert_seed_is_the_solution(qp, z, lam_in, lam_box)
 
 
 def test_an_empty_pair_is_infeasible_without_proxqp(pairs_at_any_size, rng):
@@ -187,35 +186,27 @@ def test_the_controllers_input_bounds_reach_proxqp_as_two_sided_rows():
     """On the paper's loop at Np = 40 the input-bound rows (upper, then lower, at every move)
     pair up and the soft state rows do not: ProxQP holds m − (input rows)/2 rows, and the first
     moves equal quadprog's on the one-sided QP."""
+    from auvlab.simulate import simulate_closed_loop
+
     sc = PaperScenario()
     ctrl = sc.controller(40)
-    x, u = sc.initial_condition()
-    captured = []
+    x0, u0 = sc.initial_condition()
+    captured = []  # (qp, result) of every step
     real = ctrl.solver.solve
-
-    def capture(qp):
-        res = real(qp)
-        captured.append((qp, res))
-        return res
-
-    ctrl.solver.solve = capture
-    from auvlab.simulate import rk4_step
-
-    for _ in range(40):
-        u, info = ctrl.step(x, u)
-        assert info.success
-        x = rk4_step(x, u, ctrl.dt, ctrl.vehicle, substeps=sc.substeps)
+    ctrl.solver.solve = lambda qp: captured.append((qp, real(qp))) or captured[-1][1]
+    res = simulate_closed_loop(ctrl, x0, u0, 10.0, substeps=sc.substeps)  # 40 steps
+    assert len(captured) == 40 and all(i.success for i in res.info)
     qp, _ = captured[-1]
     assert qp.G.size >= proxqp.TWO_SIDED_MIN_SIZE
     m_u = ctrl.builder._m_u
     ws, form = ctrl.solver._proxqp._workspaces[ctrl.solver._proxqp._key(qp)]
     assert ws.model.n_in == qp.G.shape[0] - m_u // 2
     assert (form.partner >= 0).sum() == m_u // 2
-    routes = [res.route for _, res in captured]
+    routes = [r.route for _, r in captured]
     assert routes.count("proxsuite") >= 35
     rate = ctrl.builder.scale_u
-    for qp, res in captured:
+    for qp, r in captured:
         ref = QPSolver("quadprog").solve(qp)
         assert ref.success
         first = slice(0, ctrl.nu)
-        assert np.max(np.abs(res.du[first] - ref.du[first]) / rate) <= 1e-6
+        assert np.max(np.abs(r.du[first] - ref.du[first]) / rate) <= 1e-6
