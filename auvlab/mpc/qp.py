@@ -51,11 +51,46 @@ if TYPE_CHECKING:
 __all__ = [
     "CondensedQP",
     "CondensedQPBuilder",
+    "SampleShift",
     "build_condensed_qp",
     "input_constraints",
     "rate_bounds_per_step",
     "state_constraints",
 ]
+
+
+class SampleShift(NamedTuple):
+    """How the variables and rows of one sample's QP continue those of the sample before.
+
+    Receding horizon: at sample k + 1 the move ``Δu_j`` is the move ``Δu_{j+1}`` planned at
+    sample k, and the bound row of step j is the row of step j + 1 of the QP before. Entry i of
+    ``variables`` (``rows``) is the index, in the previous sample's QP, of the variable (row) that
+    variable (row) i continues, or −1 where none does (the last move; the rows of the last step):
+    there the shifted warm start is 0. A solver warm-starts from the previous answer shifted this
+    way (``x_i = x_prev[variables[i]]``, and the same for the multipliers), the start that
+    receding-horizon MPC prescribes, instead of the unshifted previous answer.
+
+    Examples
+    --------
+    >>> b = CondensedQPBuilder(3, 2, Q=[1.0], R=[0.1], u_min=[-1.0], u_max=[1.0])
+    >>> b.shift.variables.tolist()            # Δu_0 <- Δu_1, Δu_1 <- none
+    [1, -1]
+    >>> b.shift.rows.tolist()                 # rows: u_0 <= , u_1 <= , -u_0 <= , -u_1 <=
+    [1, -1, 3, -1]
+    """
+
+    variables: np.ndarray
+    """(n,) int: the previous sample's variable each variable continues, −1 for none."""
+    rows: np.ndarray
+    """(m,) int: the previous sample's row of ``G`` each row continues, −1 for none."""
+
+    def of_variables(self, v: np.ndarray) -> np.ndarray:
+        """A vector over the previous sample's variables (n,), shifted (primal, box multipliers)."""
+        return np.append(v, 0.0)[self.variables]
+
+    def of_rows(self, lam: np.ndarray) -> np.ndarray:
+        """A vector over the previous sample's rows of ``G`` (m,), shifted (their multipliers)."""
+        return np.append(lam, 0.0)[self.rows]
 
 
 @dataclass(frozen=True)
@@ -86,6 +121,10 @@ class CondensedQP:
         ``ΔU = scale · z[:n_du]`` (in the inputs' units per step).
     constant : float
         Constant term, so that the objective equals the MPC cost (15) (plus the slack penalty).
+    shift : SampleShift or None
+        How this QP's variables and rows continue those of the previous sample's QP (the
+        builder's :attr:`CondensedQPBuilder.shift`), for a shifted warm start; None for a QP
+        that is not one of a receding-horizon sequence.
     """
 
     P: np.ndarray
@@ -100,6 +139,7 @@ class CondensedQP:
     n_slack: int
     scale: np.ndarray
     constant: float = 0.0
+    shift: SampleShift | None = None
 
     @property
     def n(self) -> int:
@@ -369,6 +409,8 @@ class CondensedQPBuilder:
         du_lo, du_hi = _rate_box(self.du_min, self.du_max, Nc)
         self._lb = np.concatenate([du_lo / self.scale, np.zeros(self.n_slack)])
         self._ub = np.concatenate([du_hi / self.scale, np.full(self.n_slack, np.inf)])
+        self.shift = _sample_shift(self._u_rows, self._x_rows, nu, idx.size, Nc, Np, self.n)
+        """The :class:`SampleShift` of this builder's QPs (set on each QP it assembles)."""
         self._j1 = np.repeat(np.arange(1, Nc + 1), nu).astype(float)
         self._u_max_st, self._u_min_st = np.tile(self.u_max, Nc), np.tile(self.u_min, Nc)
 
@@ -584,6 +626,7 @@ class CondensedQPBuilder:
             n_slack=self.n_slack,
             scale=scale.copy(),
             constant=const,
+            shift=self.shift,
         )
 
 
@@ -645,6 +688,35 @@ class _Rows(NamedTuple):
         scaled columns.
         """
         return np.multiply(M[self.src], self.sign[:, None] if coef is None else coef, out=out)
+
+
+def _next_rows(rows: _Rows, k: int, size: int, offset: int) -> np.ndarray:
+    """For each of ``rows``, the row of the same bound one step later (−1 past the horizon).
+
+    ``k`` bounds per step, ``size`` entries of the stacked bound vector, ``offset`` the index of
+    the first of ``rows`` in ``G``.
+    """
+    side = (rows.sign < 0).astype(np.intp)
+    table = np.full((2, size + k), -1, dtype=np.intp)  # (side, position) -> row; -1 past the end
+    table[side, rows.pos] = np.arange(rows.pos.size) + offset
+    return table[side, rows.pos + k]
+
+
+def _sample_shift(
+    u_rows: _Rows, x_rows: _Rows, nu: int, n_x: int, Nc: int, Np: int, n: int
+) -> SampleShift:
+    """The :class:`SampleShift` of the builder's variables and rows (input rows, then state)."""
+    n_du = Nc * nu
+    variables = np.arange(n, dtype=np.intp)  # the slacks continue themselves
+    variables[:n_du] = np.arange(nu, n_du + nu)
+    variables[n_du - nu : n_du] = -1
+    rows = np.concatenate(
+        [
+            _next_rows(u_rows, nu, Nc * nu, 0),
+            _next_rows(x_rows, max(n_x, 1), Np * n_x, u_rows.pos.size),
+        ]
+    )
+    return SampleShift(variables, rows)
 
 
 def _stacked_rows(index: np.ndarray, Np: int, nx: int) -> np.ndarray:

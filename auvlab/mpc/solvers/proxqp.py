@@ -19,12 +19,13 @@ u`` natively, and fewer rows make each warm solve cheaper from ``TWO_SIDED_MIN_S
 
 from __future__ import annotations
 
+import weakref
 from typing import Any, Protocol
 
 import numpy as np
 
 from ...exceptions import SolverError
-from ..qp import CondensedQP
+from ..qp import CondensedQP, SampleShift
 from .polish import polish
 
 __all__ = ["PROXSUITE_STATUS", "TWO_SIDED_MIN_SIZE", "ProxQP", "ProxQPSettings", "RowForm"]
@@ -58,6 +59,7 @@ class ProxQPSettings(Protocol):
     max_iter: int
     max_iter_in: int
     warm_start: bool
+    shift_warm_start: bool
     check_duality_gap: bool
     eps_infeasible: float
     polish: bool | str
@@ -184,6 +186,20 @@ class RowForm:
         return y
 
 
+def _shift_results(ws: Any, form: RowForm | None, shift: SampleShift, n: int) -> None:
+    """Replace a workspace's previous answer by the answer shifted one sample (the warm start).
+
+    ProxQP's ``results.z`` holds the multipliers of its rows (in ``form``), then those of the
+    variable bounds (> 0 upper side, < 0 lower side); both move with the rows and variables
+    they belong to (:class:`~auvlab.mpc.qp.SampleShift`), and 0 starts what continues nothing.
+    """
+    z = np.asarray(ws.results.z, dtype=float)
+    k = z.size - n  # ProxQP's rows
+    y = z[:k] if form is None or k == 0 else form.compress(shift.of_rows(form.expand(z[:k])))
+    ws.results.x = shift.of_variables(np.asarray(ws.results.x, dtype=float))
+    ws.results.z = np.concatenate([y, shift.of_variables(z[k:])])
+
+
 def _form(G: np.ndarray) -> RowForm:
     """The rows' form of a new workspace: pairs two-sided from TWO_SIDED_MIN_SIZE entries."""
     return RowForm.of(G) if G.size >= TWO_SIDED_MIN_SIZE else RowForm.one_sided(G.shape[0])
@@ -213,11 +229,15 @@ class ProxQP:
         self.settings = settings
         self._workspaces: dict[tuple[int, int, int], tuple[Any, RowForm | None]] = {}
         self._seeded: set[tuple[int, int, int]] = set()  # seeded, not solved by ProxQP since
+        # the QP each workspace last answered or was seeded with (the same QP again is not
+        # the next sample: its warm start is not shifted)
+        self._last: dict[tuple[int, int, int], weakref.ref[CondensedQP]] = {}
 
     def reset(self) -> None:
         """Forget every workspace (the next solve of each size starts cold)."""
         self._workspaces.clear()
         self._seeded.clear()
+        self._last.clear()
 
     @staticmethod
     def _key(qp: CondensedQP) -> tuple[int, int, int]:
@@ -305,6 +325,7 @@ class ProxQP:
         ws.results.x = np.asarray(z, dtype=float).copy()
         ws.results.z = np.concatenate([y, lam_box]).astype(float)
         self._seeded.add(self._key(qp))
+        self._last[self._key(qp)] = weakref.ref(qp)
 
     def solve(self, qp: CondensedQP) -> tuple[np.ndarray | None, str, int, bool]:
         """Solve ``qp``: (z, status, iterations, polished); a polish that fails is "inaccurate".
@@ -331,6 +352,14 @@ class ProxQP:
             if ws is None:
                 ws, form = self._create(qp, form)
             else:
+                last = self._last.get(key)
+                if (
+                    qp.shift is not None
+                    and opt.warm_start
+                    and opt.shift_warm_start
+                    and (last is None or last() is not qp)
+                ):
+                    _shift_results(ws, form, qp.shift, qp.n)
                 ws.update(
                     qp.P, qp.q, qp.A, qp.b, C, lo, up, qp.lb, qp.ub,
                     update_preconditioner=False,
@@ -339,6 +368,7 @@ class ProxQP:
         except (ValueError, RuntimeError, TypeError) as exc:  # pragma: no cover - defensive
             self._workspaces.pop(key, None)
             raise SolverError(f"proxsuite: solve failed with {exc}") from exc
+        self._last[key] = weakref.ref(qp)
         info = ws.results.info
         status = PROXSUITE_STATUS.get(info.status.name, "error")
         z = np.array(ws.results.x, dtype=float)
