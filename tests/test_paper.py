@@ -165,13 +165,14 @@ def test_while_waiting_is_called_once_while_workers_run(monkeypatch, cores):
     """The hook (``auvlab paper``: pyplot's import) runs once per parallel run, when a core is
     free of workers (at once with spare cores; after the first worker with one per core; after
     the last ones when there is never a free core), and not at all with jobs = 1."""
+    import multiprocessing
+
     monkeypatch.setattr(paper, "_cores", lambda: cores)
     running_then: list[int] = []
+    before = set(multiprocessing.active_children())  # children of earlier tests do not count
 
     def hook() -> None:
-        import multiprocessing
-
-        running_then.append(len(multiprocessing.active_children()))
+        running_then.append(len(set(multiprocessing.active_children()) - before))
 
     paper.run(horizons=(5, 10, 20), t_final=2.0, jobs=2, while_waiting=hook)
     assert len(running_then) == 1
