@@ -21,7 +21,7 @@ from auvlab.mpc import CondensedQPBuilder
 from auvlab.mpc.qp import SampleShift
 from auvlab.mpc.solvers import QPSolver
 from auvlab.mpc.solvers.exact import solve_exact_dual
-from auvlab.mpc.solvers.proxqp import RowForm, _shift_results
+from auvlab.mpc.solvers.proxqp import RowForm, _shift_results, shifts
 
 
 def _simulated_qp(builder, F, G, h, x, up, ref):
@@ -108,7 +108,7 @@ def test_the_shifted_results_move_primal_row_and_bound_multipliers():
     # pairs (0, 5), (1, 6), (2, 7) and single rows 3, 4, as a builder's bounds move: each pair
     # from the pair one step later, the last pair and single row from nothing
     rows = np.array([1, 2, -1, 4, -1, 6, 7, -1])
-    shift = SampleShift(np.array([2, 3, -1, 1]), rows)
+    shift = SampleShift(np.array([2, 3, -1, 1]), rows, Np=3, Nc=2, nu=2)
     _shift_results(ws, form, shift, 4)
     assert ws.results.x.tolist() == [x_old[2], x_old[3], 0.0, x_old[1]]
     assert ws.results.z[k:].tolist() == [z_old[k + 2], z_old[k + 3], 0.0, z_old[k + 1]]
@@ -181,6 +181,17 @@ def test_without_a_shift_the_warm_start_is_the_previous_answer(loop40):
         np.testing.assert_array_equal(ra.z, rb.z)
 
 
-def test_shift_warm_start_must_be_a_bool():
-    with pytest.raises(ConfigurationError, match="shift_warm_start: expected True or False"):
+def test_shift_warm_start_must_be_a_bool_or_auto():
+    with pytest.raises(ConfigurationError, match='shift_warm_start: expected True, False or "a'):
         QPSolver(shift_warm_start="yes")
+
+
+@pytest.mark.parametrize(
+    ("Np", "Nc", "auto"),
+    [(10, 10, False), (20, 20, False), (30, 30, True), (160, 160, True), (80, 40, True),
+     (160, 40, False), (160, 10, False)],
+)  # fmt: skip
+def test_auto_shifts_long_control_horizons_that_cover_half_the_horizon(Np, Nc, auto):
+    b = CondensedQPBuilder(Np, Nc, Q=[1.0], R=[1.0, 1.0], du_min=[-1, -1], du_max=[1, 1])
+    assert shifts(b.shift, "auto") is auto
+    assert shifts(b.shift, True) and not shifts(b.shift, False)

@@ -83,6 +83,12 @@ class SampleShift(NamedTuple):
     """(n,) int: the previous sample's variable each variable continues, −1 for none."""
     rows: np.ndarray
     """(m,) int: the previous sample's row of ``G`` each row continues, −1 for none."""
+    Np: int
+    """Prediction horizon of the QPs."""
+    Nc: int
+    """Control horizon (planned moves per input)."""
+    nu: int
+    """Inputs (the QP has ``Nc · nu`` moves)."""
 
     def of_variables(self, v: np.ndarray) -> np.ndarray:
         """A vector over the previous sample's variables (n,), shifted (primal, box multipliers)."""
@@ -716,7 +722,7 @@ def _sample_shift(
             _next_rows(x_rows, max(n_x, 1), Np * n_x, u_rows.pos.size),
         ]
     )
-    return SampleShift(variables, rows)
+    return SampleShift(variables, rows, Np, Nc, nu)
 
 
 def _stacked_rows(index: np.ndarray, Np: int, nx: int) -> np.ndarray:

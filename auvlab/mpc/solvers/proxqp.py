@@ -28,7 +28,15 @@ from ...exceptions import SolverError
 from ..qp import CondensedQP, SampleShift
 from .polish import polish
 
-__all__ = ["PROXSUITE_STATUS", "TWO_SIDED_MIN_SIZE", "ProxQP", "ProxQPSettings", "RowForm"]
+__all__ = [
+    "PROXSUITE_STATUS",
+    "SHIFT_MIN_MOVES",
+    "TWO_SIDED_MIN_SIZE",
+    "ProxQP",
+    "ProxQPSettings",
+    "RowForm",
+    "shifts",
+]
 
 PROXSUITE_STATUS: dict[str, str] = {
     "PROXQP_SOLVED": "solved",
@@ -47,6 +55,15 @@ row pairs go to ProxQP as two-sided rows (:class:`RowForm`). Below it the rows g
 checking the pairs and copying the rows costs ~10 µs per solve, more than the smaller ProxQP
 saves at Np = 10 (73 against 61 µs per warm solve, ``benchmarks/RESULTS_two_sided.md``)."""
 
+SHIFT_MIN_MOVES = 60
+"""With ``shift_warm_start="auto"`` (the default), the warm start is shifted one sample for QPs
+of at least this many moves (Nc · nu; Nc ≥ 30 with two inputs) whose control horizon covers at least
+half the prediction horizon (2 Nc ≥ Np). Measured on the paper's loop
+(``benchmarks/RESULTS_shift.md``): the shift saves ProxQP iterations from Nc = Np = 30 (a quarter
+at 40, half at 160, where it removes the transient's 66-iteration solves) and at Np = 80, Nc = 40;
+it saved none at Np = Nc ≤ 20 or Nc = 10, where its cost (~20 µs) exceeds what it saves, and
+took more iterations at Np = 160 with Nc = 20 or 40."""
+
 PRIMAL_DUAL_MIN_VARIABLES = 150
 """From this many variables (Np ≥ 75 with two inputs), ProxQP's workspaces use the primal-dual
 dense backend instead of ProxSuite's automatic choice."""
@@ -59,7 +76,7 @@ class ProxQPSettings(Protocol):
     max_iter: int
     max_iter_in: int
     warm_start: bool
-    shift_warm_start: bool
+    shift_warm_start: bool | str
     check_duality_gap: bool
     eps_infeasible: float
     polish: bool | str
@@ -184,6 +201,13 @@ class RowForm:
         y = np.asarray(lam, dtype=float)[self.keep].copy()
         y[self._paired] -= lam[self._lower]
         return y
+
+
+def shifts(shift: SampleShift, setting: bool | str) -> bool:
+    """Whether a warm start is shifted: ``setting`` True, False, or "auto" (SHIFT_MIN_MOVES)."""
+    if setting == "auto":
+        return shift.Nc * shift.nu >= SHIFT_MIN_MOVES and 2 * shift.Nc >= shift.Np
+    return bool(setting)
 
 
 def _shift_results(ws: Any, form: RowForm | None, shift: SampleShift, n: int) -> None:
@@ -356,7 +380,7 @@ class ProxQP:
                 if (
                     qp.shift is not None
                     and opt.warm_start
-                    and opt.shift_warm_start
+                    and shifts(qp.shift, opt.shift_warm_start)
                     and (last is None or last() is not qp)
                 ):
                     _shift_results(ws, form, qp.shift, qp.n)

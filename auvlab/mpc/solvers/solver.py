@@ -124,12 +124,15 @@ class QPSolver:
     warm_start : bool, default True
         ProxQP: start from the previous result of the same problem size
         (``WARM_START_WITH_PREVIOUS_RESULT``, set before ``init``).
-    shift_warm_start : bool, default True
+    shift_warm_start : bool or "auto", default "auto"
         ProxQP, with ``warm_start``: when the QP is the next sample of a receding horizon
         (:attr:`CondensedQP.shift <auvlab.mpc.CondensedQP>` is set, as the builder does),
         start from the previous answer and multipliers shifted one sample (move j from move
         j + 1, the last move from 0; each bound row from the row of the next step), not from
-        the previous answer as it is. The same QP solved again starts unshifted.
+        the previous answer as it is. "auto" shifts where that was measured to save ProxQP
+        iterations (:data:`~auvlab.mpc.solvers.proxqp.SHIFT_MIN_MOVES`: long control horizons
+        covering at least half the prediction horizon). The same QP solved again starts
+        unshifted.
     check_duality_gap : bool, default True
         ProxQP: also require a small duality gap before reporting success.
     feasibility_tol : float, default 1e-6
@@ -185,7 +188,7 @@ class QPSolver:
         max_iter: int = 1000,
         max_iter_in: int = 1500,
         warm_start: bool = True,
-        shift_warm_start: bool = True,
+        shift_warm_start: bool | str = "auto",
         check_duality_gap: bool = True,
         feasibility_tol: float = 1e-6,
         eps_infeasible: float = 1e-12,
@@ -201,15 +204,15 @@ class QPSolver:
         self.eps_abs = check_positive(eps_abs, "eps_abs")
         self.max_iter = check_int(max_iter, "max_iter", minimum=1)
         self.max_iter_in = check_int(max_iter_in, "max_iter_in", minimum=1)
-        for flag, value in (
-            ("warm_start", warm_start),
-            ("shift_warm_start", shift_warm_start),
-            ("check_duality_gap", check_duality_gap),
-        ):
+        for flag, value in (("warm_start", warm_start), ("check_duality_gap", check_duality_gap)):
             if not isinstance(value, (bool, np.bool_)):
                 raise ConfigurationError(f"{flag}: expected True or False, got {value!r}")
+        if shift_warm_start not in (True, False, "auto"):
+            raise ConfigurationError(
+                f'shift_warm_start: expected True, False or "auto", got {shift_warm_start!r}'
+            )
         self.warm_start = bool(warm_start)
-        self.shift_warm_start = bool(shift_warm_start)
+        self.shift_warm_start: bool | str = shift_warm_start
         self.check_duality_gap = bool(check_duality_gap)
         self.feasibility_tol = check_positive(feasibility_tol, "feasibility_tol")
         self.eps_infeasible = check_positive(eps_infeasible, "eps_infeasible")
