@@ -277,6 +277,27 @@ def test_linear_mpc_with_p_lqr_moves_like_the_lqr(rng, Np):
     np.testing.assert_allclose(u - u_prev, du_lqr, rtol=1e-8, atol=1e-9 * np.abs(du_lqr).max())
 
 
+@pytest.mark.parametrize("scale", [1.0, 1e-2, 1e-4])
+def test_a_reachable_reference_is_the_target_whatever_the_scale_of_the_weights(scale):
+    """x_ref itself a steady state: the target is x_ref and the first move the exact LQR move
+    (scipy's DARE here), however Q and R are scaled together (a regularization of u_s that
+    did not scale with Q moved the target by 1e-6 / Q: 1 % at Q = 1e-4)."""
+    F, G, r = np.array([[0.95]]), np.array([[0.05]]), np.array([2.0])
+    Q, R = scale * np.eye(1), 1e-3 * scale * np.eye(1)
+    mpc = auv.LinearMPC(F, G, Np=20, Q=Q, R=R, P="lqr", x_ref=r, solver="daqp")
+    x0, u_prev = np.zeros(1), np.zeros(1)
+    u, info = mpc.step(x0, u_prev)
+    assert info.target == "optimal"
+    u_s = (1.0 - F[0, 0]) * r / G[0, 0]  # the input that holds x at r
+    np.testing.assert_allclose(mpc.target.x_s, r, rtol=1e-8)
+    np.testing.assert_allclose(mpc.target.u_s, u_s, rtol=1e-8)
+    Az, Bz = np.block([[F, G], [np.zeros((1, 1)), np.eye(1)]]), np.vstack([G, np.eye(1)])
+    Pz = scipy.linalg.solve_discrete_are(Az, Bz, scipy.linalg.block_diag(Q, np.zeros((1, 1))), R)
+    K = np.linalg.solve(R + Bz.T @ Pz @ Bz, Bz.T @ Pz @ Az)
+    du_lqr = -K @ np.r_[x0 - r, u_prev - u_s]
+    np.testing.assert_allclose(u - u_prev, du_lqr, rtol=1e-7)
+
+
 def test_vehicle_linearization_through_linear_mpc(rng):
     """The vehicle's discretized linearization in LinearMPC(P="lqr"): the LQR move to 1e-8."""
     sc = auv.paper.PaperScenario()

@@ -139,7 +139,9 @@ def steady_state_target(
     W : (nx,) or (nx, nx) array_like, optional
         Its weight (default I). A small multiple of I is added so the problem is strictly convex.
     u_ref : (nu,) array_like, optional
-        Preferred input (default u_lin); R_s its weight (default 1e-6·I).
+        Preferred input (default u_lin); R_s its weight (default 1e-9·max|W|·I, a tie-break
+        for the inputs that the equalities and W leave free; relative to W, so that scaling W
+        does not move the target).
     relax_weight : float
         Weight of the tracking error when the references are unreachable (relative to W).
     strict : bool
@@ -177,12 +179,16 @@ def steady_state_target(
     else:
         xr = as_vector(x_ref, "x_ref", nx)
     Wm = np.eye(nx) if W is None else weight_matrix(W, "W", nx)
+    w_max = float(np.abs(Wm).max()) or 1.0
     ur = ul.copy() if u_ref is None else as_vector(u_ref, "u_ref", nu)
-    Rm = 1e-6 * np.eye(nu) if R_s is None else weight_matrix(R_s, "R_s", nu)
+    # the default R_s only breaks ties (inputs the equalities and W leave free), relative to W
+    # so that the target does not change when W is scaled: an absolute 1e-6 moved an exactly
+    # reachable target by 1e-6 / W (1 % at W = 1e-4)
+    Rm = 1e-9 * w_max * np.eye(nu) if R_s is None else weight_matrix(R_s, "R_s", nu)
     relax_weight = check_positive(relax_weight, "relax_weight")
-    eps = 1e-9 * max(1.0, float(np.abs(Wm).max()))
+    eps = 1e-9 * w_max
     Wm = Wm + eps * np.eye(nx)
-    Rm = Rm + 1e-12 * max(1.0, float(np.abs(Rm).max())) * np.eye(nu)
+    Rm = Rm + 1e-12 * max(w_max, float(np.abs(Rm).max())) * np.eye(nu)
 
     # Variables v = [δx; δu] = [x_s − x_lin; u_s − u_lin].
     n = nx + nu
