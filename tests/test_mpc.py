@@ -282,9 +282,13 @@ def test_auv_input_outside_bounds_moves_back_at_max_rate(paper_start):
     x0, u0 = paper_start
     u_prev = u0.copy()
     u_prev[N] = 1900.0  # above the 1800 RPM bound (e.g. after the bound was lowered)
-    u, info = paper_controller(5).step(x0, u_prev)
+    ctrl = paper_controller(5)
+    u, info = ctrl.step(x0, u_prev)
     assert info.success
     assert u[N] == pytest.approx(1890.0, abs=1e-6)
+    assert info.input_bounds_relaxed  # the applied input is still above 1800 RPM: said so
+    _, inside = ctrl.step(x0, u0)
+    assert not inside.input_bounds_relaxed
 
 
 def test_auv_soft_depth_bound_reports_slack(paper_start):

@@ -59,6 +59,7 @@ from .problem import (
     ProblemOptions,
     bounds_by_name,
     named_weights,
+    state_indices,
 )
 from .qp import CondensedQPBuilder
 from .solvers import QPSolver
@@ -123,8 +124,11 @@ class _Controller:
         Returns
         -------
         u : ndarray
-            The input to apply: ``u_prev`` with the controlled inputs moved by Δu_0 (always
-            within the hard input and rate limits).
+            The input to apply: ``u_prev`` with the controlled inputs moved by Δu_0, always
+            within the hard rate limits, and within the hard input limits unless ``u_prev`` is
+            already outside them: that input then moves toward its limit at the full rate
+            (:class:`~auvlab.mpc.CondensedQPBuilder`'s relaxed bounds), and
+            :attr:`StepInfo.input_bounds_relaxed` is True.
         info : StepInfo
 
         Notes
@@ -223,7 +227,10 @@ class LinearMPC(_Controller):
     Q : (nx,) or (nx, nx) array_like
         State weight; R : (nu,) or (nu, nu) array_like, move weight.
     P : "Q", "dare", "lqr" or (nx, nx) array_like
-        Terminal weight (default "Q"); "lqr": the stage cost is taken around the steady-state
+        Terminal weight (default "Q"); "dare": the DARE of (F, G, Q, R) restricted to the
+        cost-relevant states (:func:`~auvlab.mpc.terminal.cost_relevant_states`), zero
+        elsewhere, Q when it has no stabilizing solution ("Q (dare failed)" in
+        :attr:`StepInfo.terminal`); "lqr": the stage cost is taken around the steady-state
         target (x_s, u_s) closest to ``x_ref`` in the Q-norm within the input limits
         (:func:`~auvlab.mpc.target.steady_state_target`, with ``tracked`` states exactly at
         their references) and the terminal weight is the DARE of the Δu-augmented model
@@ -276,7 +283,7 @@ class LinearMPC(_Controller):
         nx, nu = self.prediction.nx, self.prediction.nu
         self.h = np.zeros(nx) if h is None else as_vector(h, "h", nx)
         super().__init__(RecedingHorizon(problem, x_ref, solver, nx=nx, nu=nu))
-        self.tracked = tuple(int(i) for i in tracked)
+        self.tracked = tuple(int(i) for i in state_indices(tracked, nx, "tracked"))
         self.target: SteadyStateTarget | None = None
         self._target_ref: np.ndarray | None = None
 
@@ -340,9 +347,13 @@ class MPCController(_Controller):
     R : (nu,) or (nu, nu) array_like, or dict {input name: weight}
         Weight on each move (per RPM² or rad²).
     P : "Q", "dare" or (12, 12) array_like, default "Q"
-        Terminal weight: Q; or the DARE solution ``scipy.linalg.solve_discrete_are(F, G, Q, R)``
-        of the current (F, G) at each step (an approximation: R then weighs the input deviation,
-        not the move), with a fallback to Q when it has no stabilizing solution (reported in
+        Terminal weight: Q; or ``"dare"``, the DARE solution
+        ``scipy.linalg.solve_discrete_are(F_s, G_s, Q_s, R)`` of the current (F, G) at each
+        step, restricted to the cost-relevant states s (the weighted states and those that
+        drive them through F, :func:`~auvlab.mpc.terminal.cost_relevant_states`; zero
+        elsewhere: the unweighted integrators x, y, z, ψ of the vehicle have no stabilizing
+        DARE solution), an approximation (R then weighs the input deviation, not the move),
+        with a fallback to Q when it has no stabilizing solution (reported in
         :attr:`StepInfo.terminal`); or a fixed matrix; or ``"lqr"``: the stage cost is taken
         around the steady-state target (x_s, u_s) of the vehicle for the disturbance estimate
         (:class:`~auvlab.mpc.target.SteadyStateTracker`: level flight, ``tracked`` states at

@@ -206,7 +206,9 @@ class RecedingHorizon:
             Pk, terminal = self.terminal(F, G)
             qp = self.builder.assemble(X_free, S, ref, u_prev, Pk, toeplitz=toeplitz)
         lo, hi = self.builder.move_bounds(u_prev)
-        tol = MOVE_TOL * self.builder.scale_u
+        b = self.builder
+        relaxed = bool(((u_prev > b.u_max) | (u_prev < b.u_min)).any())
+        tol = MOVE_TOL * b.scale_u
         t1 = time.perf_counter()
         res, error = self._solve(qp, Nc * nu)
         t2 = time.perf_counter()
@@ -271,6 +273,7 @@ class RecedingHorizon:
             penalty_margin=margin,
             penalty_exact=exact,
             error=error,
+            input_bounds_relaxed=relaxed,
         )
         return u_new, info
 

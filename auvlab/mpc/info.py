@@ -119,7 +119,9 @@ class StepInfo:
     planned_inputs : (nu, Nc) ndarray
         Planned absolute controlled inputs u_k … u_{k+Nc−1}.
     terminal : str
-        Terminal weight used: "Q", "dare", "matrix", or "Q (dare failed)".
+        Terminal weight used: "Q", "dare", "lqr", "matrix", or the fallback to Q with its
+        reason: "Q (dare failed)", "Q (lqr failed)" (the Δu-augmented model has no
+        stabilizing DARE solution), "Q (no target)".
     qp_solver : str
         Backend whose answer was used: "proxsuite", or the exact fallback ("daqp") when ProxQP
         failed or its answer could not be certified (:class:`~auvlab.mpc.solvers.QPResult`).
@@ -141,6 +143,10 @@ class StepInfo:
         is zero (:mod:`auvlab.mpc.penalty`); None without soft bounds.
     penalty_exact : bool or None
         False when a slack is positive although the hard QP is feasible (ρ too small).
+    input_bounds_relaxed : bool
+        True when ``u_prev`` was outside a hard input limit, so that this step's input bounds
+        were relaxed to "toward the limit at the full rate" (the applied input may then still
+        be outside the limit; ``max_violation`` is measured against the relaxed bounds).
     error : str or None
         ``"TypeName: message"`` of an exception caught in this step (a QP backend, the solver
         object itself, or the DARE of a ``P="dare"`` terminal weight); the step then went on
@@ -166,6 +172,7 @@ class StepInfo:
     penalty_exact: bool | None = None
     error: str | None = None
     qp_route: str = "proxsuite"
+    input_bounds_relaxed: bool = False
 
 
 def _moves(delta_u: ArrayLike, u_prev: ArrayLike) -> tuple[np.ndarray, np.ndarray]:

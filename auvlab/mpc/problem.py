@@ -118,7 +118,8 @@ class MPCProblem:
     P : (nx, nx) ndarray
         Terminal weight on the state at step Np (``Q`` unless a matrix was given).
     terminal : {"Q", "dare", "lqr", "matrix"}
-        How the terminal weight is chosen ("dare": the DARE of (F, G) solved per step; "lqr":
+        How the terminal weight is chosen ("dare": the DARE of (F, G) on the cost-relevant
+        states, :func:`~auvlab.mpc.terminal.cost_relevant_states`, solved per step; "lqr":
         the DARE of the Δu-augmented model around the steady-state target, per step,
         :mod:`auvlab.mpc.terminal`).
     u_min, u_max, du_min, du_max : (nu,) ndarray
@@ -271,25 +272,28 @@ def _positive_vector(value: ArrayLike, name: str, size: int) -> Array:
     return vec
 
 
-def state_indices(state_index: Sequence[int], nx: int) -> NDArray[np.intp]:
-    """The bounded states as distinct indices in [0, nx), (nb,) int.
+def state_indices(
+    state_index: Sequence[int], nx: int, name: str = "state_index"
+) -> NDArray[np.intp]:
+    """The states ``state_index`` (named ``name`` in errors) as distinct indices in [0, nx).
 
     Raises
     ------
     ConfigurationError
-        An index outside [0, nx) or a repeated one.
+        Not a sequence of integers (a float, a bool), an index outside [0, nx) or a repeated
+        one.
     """
     if isinstance(state_index, (str, bytes)) or not isinstance(state_index, (Sequence, np.ndarray)):
         raise ConfigurationError(
-            f"state_index: expected a sequence of integer state indices, got {state_index!r}"
+            f"{name}: expected a sequence of integer state indices, got {state_index!r}"
         )
     for i in np.asarray(state_index, dtype=object).reshape(-1):
         if isinstance(i, (bool, np.bool_)) or not isinstance(i, numbers.Integral):
             raise ConfigurationError(
-                f"state_index: expected integer indices in [0, {nx}), got {i!r} (LinearMPC "
-                "numbers its states; bounds by name are MPCController's state_bounds)"
+                f"{name}: expected integer indices in [0, {nx}), got {i!r} (LinearMPC "
+                "numbers its states; MPCController names them)"
             )
-    return check_indices(state_index, nx, "state_index")
+    return check_indices(state_index, nx, name)
 
 
 def named_weights(
