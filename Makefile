@@ -94,6 +94,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_after_failure.py
 	$(BIN)/python benchmarks/bench_screening.py
 	$(BIN)/python benchmarks/bench_two_sided.py
+	$(BIN)/python benchmarks/bench_shift.py
 	$(BIN)/python benchmarks/bench_robust.py
 
 # Base + every extra, resolved for every platform and Python >= 3.10 (one pin per Python version

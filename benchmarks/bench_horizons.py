@@ -17,7 +17,8 @@ The lean floor is what a minimal hand-written step costs on the same data: the s
 Jacobian, one ``scipy.linalg.expm`` of the augmented matrix, a prediction by the powers F^i and
 one gather of the step-response blocks, the Hessian by one matrix product over the weighted rows,
 the constraint rows by the builder's precomputed index arrays, and the best QP solver called
-directly: two lean candidates, one with ProxQP warm at auvlab's settings (DAQP seeds a new
+directly: two lean candidates, one with ProxQP warm at auvlab's settings (the warm start
+shifted one sample where auvlab's is, ``proxqp.shifts``; DAQP seeds a new
 workspace and answers a failure), one with DAQP; the floor takes the faster median. CVXPY +
 Clarabel gets the same condensed QP (the lean data), as a DPP problem compiled once per horizon
 (the Hessian through its Cholesky factor as a parameter), Clarabel at tight tolerances; its step
@@ -129,11 +130,14 @@ class Lean:
         hv = b._rows.rhs(np.concatenate([u_sel, X_free]))
         return CondensedQP(
             P=Hqp, q=g, G=Gm, h=hv, A=None, b=None, lb=b._lb, ub=b._ub, n_du=ndu,
-            n_slack=b.n_slack, scale=b.scale,
+            n_slack=b.n_slack, scale=b.scale, shift=b.shift,
         )  # fmt: skip
 
     def proxqp(self, qp: Any, seed: Any) -> tuple[np.ndarray, bool]:
-        """ProxQP warm, auvlab's settings, called directly (a new workspace seeded by DAQP)."""
+        """ProxQP warm, auvlab's settings, called directly (a new workspace seeded by DAQP;
+        the warm start shifted one sample where the controllers shift it)."""
+        from auvlab.mpc.solvers.proxqp import _shift_results, shifts
+
         pq = self.pq
         lo = np.full(qp.G.shape[0], -np.inf)
         if self.ws is None:
@@ -153,6 +157,8 @@ class Lean:
                 ws.results.z = np.concatenate(duals)
             self.ws = ws
         else:
+            if shifts(qp.shift, "auto"):  # the controllers' warm start, shifted where they do
+                _shift_results(self.ws, None, qp.shift, qp.n)
             self.ws.update(qp.P, qp.q, None, None, qp.G, lo, qp.h, qp.lb, qp.ub, False)
         self.ws.solve()
         ok = self.ws.results.info.status.name == "PROXQP_SOLVED"

@@ -219,7 +219,10 @@ def _shift_results(ws: Any, form: RowForm | None, shift: SampleShift, n: int) ->
     """
     z = np.asarray(ws.results.z, dtype=float)
     k = z.size - n  # ProxQP's rows
-    y = z[:k] if form is None or k == 0 else form.compress(shift.of_rows(form.expand(z[:k])))
+    if form is None:  # the rows as they are
+        y = shift.of_rows(z[:k]) if k else z[:0]
+    else:
+        y = form.compress(shift.of_rows(form.expand(z[:k])))
     ws.results.x = shift.of_variables(np.asarray(ws.results.x, dtype=float))
     ws.results.z = np.concatenate([y, shift.of_variables(z[k:])])
 
