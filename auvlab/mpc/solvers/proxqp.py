@@ -385,6 +385,8 @@ class ProxQP:
                     and opt.warm_start
                     and shifts(qp.shift, opt.shift_warm_start)
                     and (last is None or last() is not qp)
+                    and qp.shift.variables.size == qp.n
+                    and qp.shift.rows.size == key[2]  # a shift of this QP's size only
                 ):
                     _shift_results(ws, form, qp.shift, qp.n)
                 ws.update(
