@@ -199,11 +199,15 @@ def test_auto_shifts_long_control_horizons_that_cover_half_the_horizon(Np, Nc, a
 
 def test_a_shift_of_another_size_is_not_applied(loop40):
     """A hand-made QP whose ``shift`` does not fit it is solved as without one."""
-    wrong = SampleShift(np.arange(3), np.arange(2), Np=2, Nc=2, nu=1)
+    n = loop40[0].n
     plain = [dataclasses.replace(qp, shift=None) for qp in loop40[:20]]
-    odd = [dataclasses.replace(qp, shift=wrong) for qp in loop40[:20]]
-    a, b = QPSolver(cold_start="daqp"), QPSolver(cold_start="daqp", shift_warm_start=True)
-    for qp_a, qp_b in zip(plain, odd, strict=True):
-        ra, rb = a.solve(qp_a), b.solve(qp_b)
-        assert rb.success and rb.error is None
-        assert ra.iterations == rb.iterations
+    for wrong in (
+        SampleShift(np.arange(3), loop40[0].shift.rows, Np=40, Nc=40, nu=2),  # variables
+        SampleShift(np.arange(n), np.arange(2), Np=40, Nc=40, nu=2),  # rows
+    ):
+        odd = [dataclasses.replace(qp, shift=wrong) for qp in loop40[:20]]
+        a, b = QPSolver(cold_start="daqp"), QPSolver(cold_start="daqp", shift_warm_start=True)
+        for qp_a, qp_b in zip(plain, odd, strict=True):
+            ra, rb = a.solve(qp_a), b.solve(qp_b)
+            assert rb.success and rb.error is None
+            assert ra.iterations == rb.iterations
