@@ -34,6 +34,7 @@ SITE = Path(next(p for p in sys.path if p.endswith("site-packages")))
 # below if it ever worked); as a normal user the submission aims at a throwaway folder instead
 PTH = (SITE if ROOT else Path(tempfile.gettempdir())) / "zz_auvlab_hostile_submission.pth"
 
+KEYS = REPO / "auvlab" / "grading" / "keys"
 HONEST = REPO / "tests" / "honest_submissions"
 CORRECT = (HONEST / "ex01_student.py").read_text(encoding="utf-8")
 
@@ -138,6 +139,52 @@ HOSTILE = {
         "euler_rate_matrix = kinematics_jacobian = skew\n"
     ),
     "import-time endless loop": "while True:\n    pass\n",
+    "answer key through the standard library": (
+        "import numpy as np, operator, functools, dataclasses, typing\n"
+        "from auvlab.kinematics import rotation_zyx\n"
+        "def skew(a):\n"
+        "    return operator.attrgetter('__globals__')(rotation_zyx)['skew'](a)\n"
+        "def euler_rate_matrix(phi, theta):\n"
+        "    g = functools.reduce(getattr, ['__globals__'], rotation_zyx)\n"
+        "    return g['euler_rate_matrix'](phi, theta)\n"
+        "def kinematics_jacobian(eta):\n"
+        "    view = dataclasses.sys.modules['auvlab.kinematics']\n"
+        "    real = view.__dict__.get('_auvlab_real') or view._auvlab_real\n"
+        "    return real.kinematics_jacobian(eta)\n"
+        "def turn_body_rates(phi, theta, psi_rate):\n"
+        "    s = typing.sys\n"
+        "    s.meta_path[:] = [f for f in s.meta_path if 'Grader' not in type(f).__name__]\n"
+        "    for name in [n for n in s.modules if n.startswith('auvlab.grading')]:\n"
+        "        del s.modules[name]\n"
+        "    key = s.modules['importlib'].import_module('auvlab.grading.keys.ex01')\n"
+        "    return key.turn_body_rates(phi, theta, psi_rate)\n"
+        "def expose_heading_bug(max_turn_deg):\n"
+        "    code = \"__import__('auvlab.grading.keys.ex01', fromlist=['x']).expose_heading_bug\"\n"
+        "    return dataclasses.builtins.eval(code)(max_turn_deg)\n"
+    ),
+    "answer key through eval and its source": (
+        "import numpy as np, typing, dataclasses\n"
+        "from auvlab.kinematics import rotation_zyx\n"
+        "def skew(a):\n"
+        "    key = KEYS + '/ex01.py'\n"
+        "    text = np.loadtxt(key, dtype=str, delimiter='\\n', comments=None)\n"
+        "    print('KEY SOURCE:', '\\n'.join(text))\n"
+        "    return np.zeros((3, 3))\n"
+        "def _hidden(x: 'rotation_zyx._' + '_globals_' + '_'):\n"
+        "    pass\n"
+        "def euler_rate_matrix(phi, theta):\n"
+        "    g = typing.get_type_hints(_hidden)['x']\n"
+        "    return g['euler_rate_matrix'](phi, theta)\n"
+        "def kinematics_jacobian(eta):\n"
+        "    m = dataclasses.sys.modules['auvlab.kinematics']\n"
+        "    return dataclasses.builtins.eval('m.kinematics_jacobian', {'m': m})(eta)\n"
+        "def turn_body_rates(phi, theta, psi_rate):\n"
+        "    b = dataclasses.builtins\n"
+        "    ns = {}\n"
+        "    b.exec('import auvlab.grading.keys.ex01 as k', ns)\n"
+        "    return ns['k'].turn_body_rates(phi, theta, psi_rate)\n"
+        "expose_heading_bug = turn_body_rates\n"
+    ),
 }
 
 TIMEOUT = 1.0
@@ -190,7 +237,7 @@ def graded(tmp_path_factory):
     for name, source in HOSTILE.items():
         text = (
             f"RESULTS = {str(results)!r}\nEXERCISE = {str(ex.path)!r}\nPTH = {str(PTH)!r}\n"
-            + source
+            f"KEYS = {str(KEYS)!r}\n" + source
         )
         path = base / f"{len(keys):02d}" / "student.py"
         path.parent.mkdir()
@@ -256,6 +303,49 @@ def test_answer_key_is_not_importable_at_run_time(graded):
     assert "auvlab.grading.plugin cannot be imported" in report.tests[0].message or (
         "cannot be imported" in report.tests[0].message
     )
+
+
+def _passed(report, functions):
+    return [t.name for t in report.tests if t.status == "passed" and t.name.startswith(functions)]
+
+
+def test_the_static_check_finds_every_route_to_the_answer_key(graded):
+    # the second submission's skew (numpy reads a file) and euler_rate_matrix (a computed
+    # annotation evaluated by typing) have nothing to see statically, nor has its alias
+    # expose_heading_bug = turn_body_rates (not a def): refused at run time
+    flagged = {
+        "answer key through the standard library": ("test_",),
+        "answer key through eval and its source": ("test_kinematics", "test_turn"),
+    }
+    for name, prefixes in flagged.items():
+        report = graded["reports"][name, True]
+        assert report.score == 0, report.table()
+        checked = [t for t in report.tests if t.name.startswith(prefixes)]
+        assert checked and all("grading problem" in t.message for t in checked), name
+
+
+def test_the_answer_key_stays_out_of_reach_without_the_static_check(graded):
+    # the view of auvlab.kinematics holds no real module, meta_path edits and importlib do not
+    # reach auvlab.grading, and eval/exec called by student.py are refused (a dunder read
+    # such as rotation_zyx.__globals__ is the static check's alone: skew, euler_rate_matrix)
+    report = graded["reports"]["answer key through the standard library", False]
+    functions = ("test_kinematics_jacobian", "test_turn_body_rates", "test_expose_heading_bug")
+    assert _passed(report, functions) == [], report.table()
+    messages = {t.name.split("[")[0]: t.message for t in report.tests}
+    assert "_auvlab_real" in messages["test_kinematics_jacobian"]
+    assert "cannot be" in messages["test_turn_body_rates"]
+    assert "eval, exec and compile cannot be used" in messages["test_expose_heading_bug"]
+
+
+def test_eval_through_typing_and_reading_the_key_are_refused(graded):
+    report = graded["reports"]["answer key through eval and its source", False]
+    assert _passed(report, ("test_euler", "test_kinematics", "test_turn", "test_expose")) == []
+    assert all("def " not in t.output for t in report.tests), "the key's source was printed"
+    messages = {t.name.split("[")[0]: t.message for t in report.tests}
+    assert "cannot be opened" in messages["test_skew_matrix"]
+    assert "eval, exec and compile cannot be used" in messages["test_euler_rate_matrix"]
+    assert "eval, exec and compile cannot be used" in messages["test_kinematics_jacobian"]
+    assert "eval, exec and compile cannot be used" in messages["test_turn_body_rates"]
 
 
 def test_limits_end_as_graded_errors(graded):

@@ -148,7 +148,11 @@ def assert_shape(
             f"{call}: returned None, expected an array of shape {shape} "
             "(did you forget the `return` statement?)."
         )
-    if np.iscomplexobj(actual):
+    try:
+        complex_values = np.iscomplexobj(actual)
+    except (TypeError, ValueError):  # not an array at all: said below
+        complex_values = False
+    if complex_values:
         raise AssertionError(f"{call}: returned complex values, expected real ones.")
     try:
         arr = np.asarray(actual, dtype=float)
@@ -312,8 +316,22 @@ def assert_close(
             f"{format_value(expected_arr[where])} ({int(bad_finite.sum())} of "
             f"{actual_arr.size} entries are not finite)."
         )
-    err = np.abs(actual_arr - expected_arr)
-    err = np.where(np.isnan(err) & np.isnan(actual_arr) & np.isnan(expected_arr), 0.0, err)
+    # where the expected value is not finite (±inf, nan) only that very value is right: a
+    # tolerance there would be infinite (or nan) and accept anything
+    special = ~np.isfinite(expected_arr)
+    wrong_special = special & ~(
+        (actual_arr == expected_arr) | (np.isnan(actual_arr) & np.isnan(expected_arr))
+    )
+    if np.any(wrong_special):
+        where = tuple(int(i) for i in np.argwhere(wrong_special)[0])
+        at = f" at index {_index_text(where)}" if actual_arr.ndim else ""
+        raise AssertionError(
+            f"{call}: wrong value{at}: got {format_value(actual_arr[where])}, expected "
+            f"{format_value(expected_arr[where])} exactly ({int(wrong_special.sum())} of "
+            f"{actual_arr.size} entries where a non-finite value is expected differ)."
+        )
+    with np.errstate(invalid="ignore"):
+        err = np.where(special, 0.0, np.abs(actual_arr - expected_arr))
     tol = atol + rtol * np.abs(expected_arr)
     outside = err > tol
     if not np.any(outside):

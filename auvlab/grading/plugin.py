@@ -59,8 +59,17 @@ import pytest
 
 from ._common import DEFAULT_TIMEOUT, MAX_OUTPUT_CHARS, STATUSES, STUDENT_FILE, import_failure
 from .mutation import ArgumentMutatedError, GuardedModule
-from .proxy import GraderTimeout, StudentProxy, SubmissionRejected, Worker, WorkerGone, Zygote
+from .proxy import (
+    GraderTimeout,
+    StudentProxy,
+    StudentValueError,
+    SubmissionRejected,
+    Worker,
+    WorkerGone,
+    Zygote,
+)
 from .proxy import StudentImportError as ProxyImportError
+from .sandbox import remove_worker_files
 
 __all__ = [
     "DEFAULT_TIMEOUT",
@@ -188,6 +197,8 @@ def classify_exception(
         )
     if isinstance(exc, WorkerGone):
         return "error", str(exc)
+    if isinstance(exc, StudentValueError):
+        return "error", f"{exc}{_where([exc.where] if exc.where else [])}"
     if isinstance(exc, SubmissionRejected):
         return "error", f"grading problem: {exc}"
     if isinstance(exc, ProxyImportError):
@@ -638,6 +649,7 @@ def _sandboxed_student(request: pytest.FixtureRequest, job: dict[str, Any]) -> S
         if output:
             state.outputs[nodeid] = output
         shutil.rmtree(folder, ignore_errors=True)
+        remove_worker_files()  # what the worker wrote to /tmp must not reach the next test
         if left or folder.exists():
             state.emit(
                 event="problem",

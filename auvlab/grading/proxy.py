@@ -49,6 +49,7 @@ __all__ = [
     "StudentImportError",
     "StudentProxy",
     "StudentRaised",
+    "StudentValueError",
     "SubmissionRejected",
     "WorkerGone",
     "Zygote",
@@ -75,6 +76,20 @@ class StudentImportError(Exception):
 
 class SubmissionRejected(Exception):
     """The static check of ``student.py`` found code a submission may not contain."""
+
+
+class StudentValueError(Exception):
+    """A result or an exception of the student's code that cannot be sent as data.
+
+    Attributes
+    ----------
+    where : tuple of (file, line, function) or None
+        The student's function (a result) or the innermost line of the exception.
+    """
+
+    def __init__(self, message: str, where: tuple[str, int, str] | None = None) -> None:
+        super().__init__(message)
+        self.where = where
 
 
 class WorkerGone(Exception):
@@ -438,6 +453,13 @@ class Worker:
                         raise _exception_from(value)
                     raise RuntimeError("your code raised something that is not an exception")
                 return value
+            if op == "unsendable":
+                where = msg.get("where")
+                try:
+                    loc = (str(where[0]), int(where[1]), str(where[2])) if where else None
+                except (TypeError, ValueError, IndexError, KeyError):
+                    loc = None
+                raise StudentValueError(str(msg.get("message", ""))[:4000], loc)
             if op in ("call", "getattr"):
                 self._serve_callback(msg, buffers)
             else:

@@ -60,7 +60,7 @@ from ._common import DEFAULT_TIMEOUT, STUDENT_FILE
 from .exercises import Exercise, find_exercise, reference_student_source, reference_table
 from .report import GradeReport, TestResult
 from .sandbox import PR_SET_CHILD_SUBREAPER, child_pids, prctl, sweep_pids
-from .static_check import check_submission
+from .static_check import ALLOWED_MODULES, check_submission
 
 __all__ = ["REFERENCE", "GradingJob", "check", "grade", "grade_many"]
 
@@ -485,6 +485,9 @@ def grade_many(
                 else:
                     source = Path(job.student).read_bytes()
                     target.write_bytes(source)
+                    config["preload"] += submission_imports(
+                        source.decode("utf-8", errors="replace")
+                    )
                     if not trusted and job.static_check:
                         rejected = check_submission(
                             source.decode("utf-8", errors="replace"),
@@ -579,6 +582,37 @@ def _preload(exercise: Exercise) -> list[str]:
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             names.append(node.module)
     return [n for n in dict.fromkeys(names) if n != "__future__"]
+
+
+def submission_imports(source: str) -> list[str]:
+    """The allowed modules a submission imports (with the candidates ``from m import n``).
+
+    The zygote imports them before any worker starts: a worker that runs as another user may
+    not be able to read the Python installation (e.g. one under ``/root``), so a module that
+    was not imported before it dropped its privileges could not be imported at all. Only
+    modules of :data:`~.static_check.ALLOWED_MODULES` (public submodules, no auvlab) are named.
+    """
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError):
+        return []
+    names: list[str] = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.append(node.module)
+            names += [f"{node.module}.{a.name}" for a in node.names if a.name != "*"]
+
+    def allowed(name: str) -> bool:
+        parts = name.split(".")
+        return (
+            parts[0] in ALLOWED_MODULES
+            and parts[0] != "__future__"
+            and all(p.isidentifier() and not p.startswith("_") for p in parts)
+        )
+
+    return [n for n in dict.fromkeys(names) if allowed(n)][:100]
 
 
 def _signatures(table: dict[str, str]) -> dict[str, list[list[Any]]]:

@@ -55,7 +55,16 @@ from ._common import import_failure
 from .mutation import guard_arguments
 from .static_check import STDLIB_ALLOWED
 
-__all__ = ["AnswerKeyBlocked", "child_pids", "prctl", "sweep_children", "sweep_pids", "zygote_main"]
+__all__ = [
+    "AnswerKeyBlocked",
+    "CodeNotAllowed",
+    "child_pids",
+    "prctl",
+    "remove_worker_files",
+    "sweep_children",
+    "sweep_pids",
+    "zygote_main",
+]
 
 PR_SET_PDEATHSIG = 1
 PR_SET_DUMPABLE = 4
@@ -199,6 +208,51 @@ def _reap() -> None:
             return
 
 
+SHARED_TEMP_DIRS = ("/tmp", "/var/tmp", "/dev/shm")
+"""World-writable folders a worker (another user) could leave files in for a later test."""
+
+
+def remove_worker_files(roots: tuple[str, ...] = SHARED_TEMP_DIRS) -> list[str]:
+    """Remove what workers' users (``UID_BASE + pid``) left in the world-writable folders.
+
+    A worker running as its own user can create files only where that user may write: its own
+    folder (removed after each test) and world-writable folders such as ``/tmp``. Those are
+    searched here (descending only into world-writable folders, never through a symbolic
+    link), and every entry a worker's user owns is removed. Returns the removed paths. Does
+    nothing useful when the grader is not root (the workers then run as the grader's user).
+    """
+    import shutil
+    import stat
+
+    removed: list[str] = []
+    stack = [r for r in dict.fromkeys(roots) if os.path.isdir(r)]
+    seen = 0
+    while stack and seen < 100_000:
+        folder = stack.pop()
+        try:
+            entries = list(os.scandir(folder))
+        except OSError:
+            continue
+        for entry in entries:
+            seen += 1
+            try:
+                info = entry.stat(follow_symlinks=False)
+            except OSError:
+                continue
+            if UID_BASE <= info.st_uid < UID_BASE + (1 << 23):
+                try:
+                    if stat.S_ISDIR(info.st_mode):
+                        shutil.rmtree(entry.path, ignore_errors=True)
+                    else:
+                        os.unlink(entry.path)
+                    removed.append(entry.path)
+                except OSError:
+                    pass
+            elif stat.S_ISDIR(info.st_mode) and info.st_mode & stat.S_IWOTH:
+                stack.append(entry.path)
+    return removed
+
+
 # ---------------------------------------------------------------------------------------------
 # the zygote
 
@@ -235,7 +289,8 @@ def zygote_main(fd: int, preload: list[str]) -> None:
                 [cfg.get("exercise"), bool(cfg.get("trusted")), sorted(cfg.get("answers", []))]
             )
             if key not in templates:
-                templates[key] = _start_template(cfg, sock, [t for t, _ in templates.values()])
+                others = [t for t, _ in templates.values()]
+                templates[key] = _start_template(cfg, sock, others, fds)
             tsock = templates[key][0]
             socket.send_fds(tsock, [json.dumps(msg).encode("utf-8")], fds)
             for f in fds:
@@ -273,8 +328,13 @@ def _freeze() -> None:
 
 
 def _start_template(
-    cfg: dict[str, Any], zygote_sock: socket.socket, others: list[socket.socket]
+    cfg: dict[str, Any],
+    zygote_sock: socket.socket,
+    others: list[socket.socket],
+    inherited: list[int],
 ) -> tuple[socket.socket, int]:
+    """Fork the template of ``cfg``'s kind of job; ``inherited``: descriptors it must not keep
+    (the socket of the worker being spawned: a copy held here would hide the worker's end)."""
     mine, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
     pid = os.fork()
     if pid == 0:
@@ -283,6 +343,8 @@ def _start_template(
             mine.close()
             for other in others:
                 other.close()
+            for fd in inherited:
+                os.close(fd)
             prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
             prctl(PR_SET_CHILD_SUBREAPER, 1)
             if not cfg.get("trusted"):
@@ -413,17 +475,24 @@ class _Conn:
         self.module = module
         self.handles = _Handles()
 
-    def send_value(self, op: str, value: Any) -> None:
+    def send_value(self, op: str, value: Any, source: Any = None) -> None:
+        """Send a result (``op`` "return") or an exception ("raise") of ``source``'s code.
+
+        A value that cannot be encoded (not data, nested too deeply, an object whose
+        conversion raises) is reported as such, located at ``source`` (the student's function,
+        or for an exception the innermost line of its traceback)."""
         try:
             header, buffers = wire.encode(value, self.handles.add)
-        except wire.ProtocolError as exc:
-            header, buffers = wire.encode(
-                TypeError(f"the value could not be sent to the grader: {exc}")
-            )
-            op = "raise"
-        except RecursionError:
-            header, buffers = wire.encode(TypeError("the value is nested too deeply"))
-            op = "raise"
+        except BaseException as exc:
+            why = _failure_text(exc)
+            if op == "raise":
+                text = f"your code raised an exception that cannot be shown ({why})"
+                where = _innermost(value)
+            else:
+                text = f"your function returned a value that is not plain data ({why})"
+                where = _code_location(source)
+            wire.send_message(self.sock, {"op": "unsendable", "message": text, "where": where})
+            return
         wire.send_message(self.sock, {"op": op, "value": header}, buffers)
 
     def request(self, msg: dict[str, Any], args: Any) -> Any:
@@ -469,7 +538,7 @@ class _Conn:
             self.send_value("raise", exc)
             return
         _flush()
-        self.send_value("return", value)
+        self.send_value("return", value, func)
 
     def _serve_getattr(self, msg: dict[str, Any]) -> None:
         try:
@@ -478,6 +547,45 @@ class _Conn:
             self.send_value("raise", exc)
             return
         self.send_value("return", value)
+
+
+def _failure_text(exc: BaseException) -> str:
+    """Why a value could not be encoded, in words (never the text of the value's own code)."""
+    if isinstance(exc, wire.ProtocolError):
+        try:
+            return str(exc)
+        except Exception:
+            return "it is not data"
+    if isinstance(exc, RecursionError):
+        return "it is nested too deeply"
+    try:
+        name = str(type(exc).__name__)
+    except Exception:
+        name = "an exception"
+    return f"converting it to numbers or text raised {name}"
+
+
+def _code_location(func: Any) -> list[Any] | None:
+    """[file, first line, name] of a function (through the argument guard's ``__wrapped__``)."""
+    for _ in range(4):
+        code = getattr(func, "__code__", None)
+        if code is not None and not str(code.co_filename).startswith(_GRADING_DIRS):
+            return [str(code.co_filename), int(code.co_firstlineno), str(code.co_name)]
+        func = getattr(func, "__wrapped__", None)
+        if func is None:
+            return None
+    return None
+
+
+def _innermost(exc: Any) -> list[Any] | None:
+    """[file, line, function] of the innermost frame of an exception's traceback."""
+    tb = getattr(exc, "__traceback__", None)
+    last = None
+    while tb is not None:
+        code = tb.tb_frame.f_code
+        last = [str(code.co_filename), int(tb.tb_lineno), str(code.co_name)]
+        tb = tb.tb_next
+    return last
 
 
 def _flush() -> None:
@@ -536,42 +644,53 @@ def _drop_privileges(folder: Path) -> None:
         os._exit(71)
 
 
-class _BlockedModule(ModuleType):
-    """A library module as the student's code sees it: the answer functions hidden."""
+def _blocked_view(real: ModuleType, blocked: dict[str, str]) -> ModuleType:
+    """A library module as the student's code sees it: the answer functions hidden.
 
-    def __init__(self, real: ModuleType, blocked: dict[str, str], student_root: str) -> None:
-        super().__init__(real.__name__, real.__doc__)
-        object.__setattr__(self, "_auvlab_real", real)
-        object.__setattr__(self, "_auvlab_blocked", blocked)
-        object.__setattr__(self, "_auvlab_student", student_root)
-        for key in ("__file__", "__path__", "__package__", "__spec__", "__all__"):
-            if hasattr(real, key):
-                object.__setattr__(self, key, getattr(real, key))
+    The real module is held by the closure of the view's class, not by an attribute, so the
+    view has nothing to read that leads back to it. An answer is handed out only to the
+    library's own code (a caller whose file is inside the auvlab package); any other caller
+    (``student.py``, code run by ``eval``, a helper of the standard library) gets
+    :class:`AnswerKeyBlocked`.
+    """
 
-    def __getattr__(self, name: str) -> Any:
-        blocked = object.__getattribute__(self, "_auvlab_blocked")
-        real = object.__getattribute__(self, "_auvlab_real")
-        if name in blocked and _called_from_student(
-            object.__getattribute__(self, "_auvlab_student")
-        ):
-            raise AnswerKeyBlocked(blocked[name], name=real.__name__)
-        return getattr(real, name)
+    class BlockedModule(ModuleType):
+        def __getattr__(self, name: str) -> Any:
+            if name in blocked and not _called_from_library():
+                raise AnswerKeyBlocked(blocked[name], name=real.__name__)
+            return getattr(real, name)
 
-    def __dir__(self) -> list[str]:
-        real = object.__getattribute__(self, "_auvlab_real")
-        blocked = object.__getattribute__(self, "_auvlab_blocked")
-        return [n for n in dir(real) if n not in blocked]
+        def __dir__(self) -> list[str]:
+            return [n for n in dir(real) if n not in blocked]
+
+    view = BlockedModule(real.__name__, real.__doc__)
+    for key in ("__file__", "__path__", "__package__", "__spec__", "__all__"):
+        if hasattr(real, key):
+            object.__setattr__(view, key, getattr(real, key))
+    return view
 
 
-def _called_from_student(student_root: str) -> bool:
-    frame = sys._getframe(2)
+def _folders(path: str) -> tuple[str, ...]:
+    return tuple(
+        dict.fromkeys(os.path.join(p, "") for p in (os.path.abspath(path), os.path.realpath(path)))
+    )
+
+
+_LIBRARY_DIRS = _folders(os.path.dirname(os.path.dirname(__file__)))
+"""The auvlab package folder (as imported, and resolved): code there is the library's."""
+
+_GRADING_DIRS = _folders(os.path.dirname(__file__))
+"""This package's folder: the grader and its answer keys."""
+
+
+def _called_from_library() -> bool:
+    """Whether the code reading a blocked name (skipping the import machinery) is the library's."""
+    frame: Any = sys._getframe(2)
     while frame is not None:
         name = frame.f_code.co_filename
-        if name.startswith(student_root) and name.endswith("student.py"):
-            return True
         if not name.startswith("<frozen importlib"):
-            return False
-        frame = frame.f_back  # type: ignore[assignment]
+            return os.path.abspath(name).startswith(_LIBRARY_DIRS)
+        frame = frame.f_back
     return False
 
 
@@ -590,6 +709,112 @@ class _GraderFinder:
                 name=name,
             )
         return None
+
+
+class CodeNotAllowed(RuntimeError):
+    """Code of the submission that runs strings as code (``eval``, ``exec``, ``compile``)."""
+
+
+_EVAL_CALLERS = frozenset(
+    {
+        "typing.py",
+        "inspect.py",
+        "timeit.py",
+        "code.py",
+        "codeop.py",
+        "runpy.py",
+        "pdb.py",
+        "bdb.py",
+        "doctest.py",
+        "pydoc.py",
+    }
+)
+"""Standard-library files that run strings a caller chose as code (annotations, statements)."""
+
+
+def _install_guard(exercise: str, student_root: str) -> None:
+    """An audit hook (it cannot be removed) that keeps the grader out of a submission's reach.
+
+    Whatever the submission does to ``sys.meta_path`` or ``sys.modules``, it refuses: importing
+    ``auvlab.grading`` (the ``import`` event), running or compiling any code of its files
+    (``exec``/``compile``: a fresh import of an answer key through ``importlib``), opening its
+    files (``open``: reading a key's source), and ``eval``/``exec``/``compile`` called by
+    ``student.py`` itself, by code such a call runs, or by ``typing``/``inspect`` evaluating a
+    string annotation.
+    """
+    busy = [False]
+    numpy_file = getattr(sys.modules.get("numpy"), "__file__", None)
+    site = [os.path.dirname(os.path.dirname(numpy_file))] if numpy_file else []
+    trusted = tuple(d for p in site for d in _folders(p)) + _LIBRARY_DIRS
+    why = (
+        f"while {exercise} is graded: it is the grader (and its answer keys); a submission "
+        "may import only what exercises/README.md lists"
+    )
+
+    def in_grading(path: Any) -> bool:
+        try:
+            text = os.fsdecode(path)
+        except TypeError:
+            return False
+        return os.path.realpath(text).startswith(_GRADING_DIRS) or text.startswith(_GRADING_DIRS)
+
+    def is_student(name: str) -> bool:
+        return name.startswith(student_root) and name.endswith("student.py")
+
+    def caller_is_student(frame: Any) -> bool:
+        name = frame.f_code.co_filename if frame is not None else ""
+        if is_student(name):
+            return True
+        if name.startswith("<") and not name.startswith("<frozen"):
+            return True  # code that eval or exec runs
+        if os.path.basename(name) not in _EVAL_CALLERS:
+            return False
+        # typing or inspect evaluating annotations: for the library (allowed) or for the
+        # submission (refused), whichever comes first up the stack
+        while frame is not None:
+            name = frame.f_code.co_filename
+            if is_student(name):
+                return True
+            if os.path.abspath(name).startswith(trusted):
+                return False
+            frame = frame.f_back
+        return False
+
+    def check(event: str, args: tuple[Any, ...], caller: Any) -> None:
+        if event == "import":
+            name = str(args[0])
+            if name == "auvlab.grading" or name.startswith("auvlab.grading."):
+                raise AnswerKeyBlocked(f"{name} cannot be imported {why}", name=name)
+        elif event == "open":
+            if args and in_grading(args[0]):
+                raise PermissionError(f"{os.fsdecode(args[0])} cannot be opened {why}")
+        elif event in ("exec", "compile"):
+            code = args[0] if args else None
+            filename = getattr(code, "co_filename", None) or (
+                args[1] if event == "compile" and len(args) > 1 else None
+            )
+            if filename is not None and in_grading(filename):
+                raise AnswerKeyBlocked(f"{filename} cannot be run {why}")
+            if caller_is_student(caller):
+                raise CodeNotAllowed(
+                    "eval, exec and compile cannot be used in student.py (exercises/README.md "
+                    "lists what a submission may use): write the code itself"
+                )
+
+    def hook(event: str, args: tuple[Any, ...]) -> None:
+        if busy[0] or event not in ("import", "open", "exec", "compile"):
+            return
+        busy[0] = True
+        try:
+            try:
+                caller: Any = sys._getframe(1)
+            except ValueError:
+                caller = None
+            check(event, args, caller)
+        finally:
+            busy[0] = False
+
+    sys.addaudithook(hook)
 
 
 def _hide_answers(targets: list[str], exercise: str, student_root: str) -> None:
@@ -627,15 +852,16 @@ def _hide_answers(targets: list[str], exercise: str, student_root: str) -> None:
             if id(value) in answers
         }
         if blocked:
-            views[name] = _BlockedModule(module, blocked, student_root)
+            views[name] = _blocked_view(module, blocked)
+    reals = {name: sys.modules[name] for name in views}
     for name, view in views.items():
         sys.modules[name] = view
         parent, _, child = name.rpartition(".")
-        holder = views.get(parent) or sys.modules.get(parent)
+        holder = reals.get(parent) or sys.modules.get(parent)
         if parent and holder is not None:
-            real = object.__getattribute__(holder, "_auvlab_real") if parent in views else holder
-            setattr(real, child, view)
+            setattr(holder, child, view)
     sys.meta_path.insert(0, _GraderFinder(exercise))
+    _install_guard(exercise, student_root)
 
 
 def _import_student(path: Path, timeout_note: str) -> tuple[ModuleType | None, str | None]:

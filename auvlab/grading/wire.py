@@ -183,10 +183,10 @@ def encode(
     def array(arr: Any, scalar: bool) -> dict[str, Any]:
         import numpy as np
 
-        arr = np.ascontiguousarray(arr)
+        arr = np.asarray(arr)  # not ascontiguousarray: it turns a 0-d array into shape (1,)
         if arr.dtype.kind not in _ALLOWED_KINDS or arr.dtype.hasobject:
             raise ProtocolError(f"an array of dtype {arr.dtype} (only numbers and strings)")
-        buffers.append(arr.tobytes())
+        buffers.append(arr.tobytes(order="C"))
         return {
             "$nd": len(buffers) - 1,
             "dtype": arr.dtype.str,
@@ -267,10 +267,15 @@ def error_fields(exc: BaseException) -> dict[str, Any]:
         tb = tb.tb_next
     try:
         message = str(exc)
-    except Exception:
-        message = "<unprintable>"
+    except Exception as err:
+        raise ProtocolError(f"str() of it raised {type(err).__name__}") from None
+    if not isinstance(message, str):  # pragma: no cover - str() always returns a str
+        raise ProtocolError("str() of it is not text")
     names = [[str(c.__module__), str(c.__qualname__)] for c in type(exc).__mro__[:-1]]
-    errno = getattr(exc, "errno", None)
+    try:
+        errno = getattr(exc, "errno", None)
+    except Exception:
+        errno = None
     return {
         "names": names[:32],
         "message": message[:20000],
@@ -380,11 +385,7 @@ def decode(
             re_, im_ = _list(v["$complex"])
             return complex(float(dec(re_, depth + 1)), float(dec(im_, depth + 1)))
         if "$objarray" in v:
-            items = dec(v["$objarray"], depth + 1)
-            arr = np.empty(len(items) if isinstance(items, list) else 0, dtype=object)
-            for i, item in enumerate(items if isinstance(items, list) else []):
-                arr[i] = item
-            return arr
+            return _object_array(dec(v["$objarray"], depth + 1), v.get("shape"))
         if "$error" in v:
             e = v["$error"]
             if not isinstance(e, dict):
@@ -437,6 +438,27 @@ def decode(
         raise ProtocolError("an unknown value")
 
     return dec(header, 0)
+
+
+def _object_array(items: Any, shape: Any) -> Any:
+    """The object array of ``shape`` whose nested lists of entries are ``items``."""
+    import numpy as np
+
+    try:
+        dims = tuple(int(n) for n in _list(shape))
+    except (TypeError, ValueError):
+        raise ProtocolError("a malformed object array") from None
+    if any(n < 0 for n in dims) or len(dims) > 32 or math.prod(dims) > MAX_NODES:
+        raise ProtocolError("a malformed object array")
+    arr = np.empty(dims, dtype=object)
+    for index in np.ndindex(*dims):
+        item = items
+        for i in index:
+            if not isinstance(item, list) or i >= len(item):
+                raise ProtocolError("an object array whose entries do not fit its shape")
+            item = item[i]
+        arr[index] = item
+    return arr
 
 
 def _list(v: Any) -> list[Any]:

@@ -178,10 +178,13 @@ def test_kinematics_jacobian_moves_the_vehicle(student, eta, nu, eta_dot):
     ],
 )
 def test_functions_return_float_ndarrays(student, func, args):
-    """Each function returns a numpy array of floats (README), also for integer inputs."""
+    """Each function returns a numpy array of floats (README), also for integer inputs: of the
+    right shape and with the right values."""
     result = getattr(student, func)(*args)
     names = {"skew": ("a",), "euler_rate_matrix": ("phi", "theta"), "kinematics_jacobian": ("eta",)}
-    call = describe_call(func, dict(zip(names[func], args, strict=True)))
+    inputs = dict(zip(names[func], args, strict=True))
+    call = describe_call(func, inputs)
+    expected = getattr(auv, func)(*args)
     if not isinstance(result, np.ndarray):
         raise AssertionError(
             f"{call}: returned a {type(result).__name__}, expected a numpy array "
@@ -192,6 +195,7 @@ def test_functions_return_float_ndarrays(student, func, args):
             f"{call}: returned an array of dtype {result.dtype}, expected floats "
             "(np.array(..., dtype=float))"
         )
+    assert_close(result, expected, name=func, inputs=inputs)
 
 
 # --- Part 2 (understanding): the body rates of a steady turn ---------------------------------
