@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import subprocess
 import sys
 import types
 from pathlib import Path
@@ -250,9 +251,25 @@ def test_values_that_cannot_be_sent_are_named_at_the_students_function(graded):
 
 
 @pytest.mark.skipif(not LINUX, reason="the sandbox needs Linux")
-def test_allowed_modules_imported_inside_a_function_work(graded):
+def test_allowed_modules_imported_inside_a_function_work(graded, tmp_path):
     report = graded["imports scipy inside"]
     assert report.score == report.max_score, report.table()
+    # the same from the command line, as a student runs it (a fresh interpreter, which has
+    # not imported the test suite's modules before the workers start)
+    os.chmod(tmp_path, 0o755)
+    student = tmp_path / "student.py"
+    student.write_text(SUBMISSIONS["imports scipy inside"], encoding="utf-8")
+    cli = Path(sys.executable).parent / "auvlab"
+    args = ["grade", "ex01", "--exercises-dir", str(REPO / "exercises"), "--timeout", "10"]
+    run = subprocess.run(
+        [str(cli), *args, "--student", str(student)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stdout[-3000:]
+    assert "All tests passed" in run.stdout, run.stdout[-3000:]
 
 
 @pytest.mark.skipif(not LINUX, reason="the sandbox needs Linux")
