@@ -221,6 +221,21 @@ def write_report(stem: str, lines: Sequence[str], quick: bool = False) -> int:
     return 0
 
 
+def loop_qps(Np: int, t_final: float, Nc: int | None = None) -> tuple[list[Any], Any]:
+    """The QPs ``PaperScenario().controller(Np, Nc)`` solves on the paper's loop, and it."""
+    from auvlab.paper import PaperScenario
+    from auvlab.simulate import simulate_closed_loop
+
+    sc = PaperScenario()
+    x0, u0 = sc.initial_condition()
+    ctrl = sc.controller(Np, Nc)
+    captured: list[Any] = []
+    real = ctrl.solver.solve
+    ctrl.solver.solve = lambda qp: captured.append(qp) or real(qp)
+    simulate_closed_loop(ctrl, x0, u0, t_final, substeps=sc.substeps)
+    return captured, ctrl
+
+
 def goal(ok: bool) -> str:
     """'met' / 'not met' for a goal line (reported, never asserted)."""
     return "met" if ok else "**not met**"

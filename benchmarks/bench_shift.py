@@ -32,25 +32,11 @@ from threadpoolctl import threadpool_limits
 
 from auvlab.mpc.solvers import proxqp
 from auvlab.mpc.solvers.exact import solve_exact_dual
-from auvlab.paper import PaperScenario
-from auvlab.simulate import simulate_closed_loop
 
 CASES = (
     (10, 10), (20, 20), (30, 30), (40, 40), (80, 80), (160, 160),
     (20, 10), (80, 40), (160, 40), (160, 10),
 )  # fmt: skip
-
-
-def loop_qps(Np: int, Nc: int, t_final: float) -> tuple[list, object]:
-    """The QPs the controller solves on the paper's loop, and the controller."""
-    sc = PaperScenario()
-    x0, u0 = sc.initial_condition()
-    ctrl = sc.controller(Np, Nc)
-    captured: list = []
-    real = ctrl.solver.solve
-    ctrl.solver.solve = lambda qp: captured.append(qp) or real(qp)
-    simulate_closed_loop(ctrl, x0, u0, t_final, substeps=sc.substeps)
-    return captured, ctrl
 
 
 def measure(qps: list, ctrl, repeats: int) -> dict:
@@ -111,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     results = {}
     with threadpool_limits(1):
         for Np, Nc in CASES:
-            qps, ctrl = loop_qps(Np, Nc, t_long if Np > 80 and Nc == Np else t_loop)
+            qps, ctrl = C.loop_qps(Np, t_long if Np > 80 and Nc == Np else t_loop, Nc)
             results[Np, Nc] = measure(qps, ctrl, repeats)
             print(Np, Nc, results[Np, Nc], file=sys.stderr, flush=True)
 

@@ -31,23 +31,9 @@ from threadpoolctl import threadpool_limits
 
 from auvlab.mpc.solvers import proxqp
 from auvlab.mpc.solvers.exact import solve_exact_dual
-from auvlab.paper import PaperScenario
-from auvlab.simulate import simulate_closed_loop
 
 HORIZONS = (10, 20, 40, 80, 160)
 NEVER = np.iinfo(np.int64).max
-
-
-def loop_qps(Np: int, t_final: float) -> tuple[list, object]:
-    """The QPs the controller solves on the paper's loop, and the controller."""
-    sc = PaperScenario()
-    x0, u0 = sc.initial_condition()
-    ctrl = sc.controller(Np)
-    captured: list = []
-    real = ctrl.solver.solve
-    ctrl.solver.solve = lambda qp: captured.append(qp) or real(qp)
-    simulate_closed_loop(ctrl, x0, u0, t_final, substeps=sc.substeps)
-    return captured, ctrl
 
 
 def measure(qps: list, ctrl, repeats: int) -> dict:
@@ -111,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     results = {}
     with threadpool_limits(1):
         for Np in HORIZONS:
-            qps, ctrl = loop_qps(Np, t_long if Np > 80 else t_loop)
+            qps, ctrl = C.loop_qps(Np, t_long if Np > 80 else t_loop)
             results[Np] = measure(qps, ctrl, repeats)
             print(Np, results[Np], file=sys.stderr, flush=True)
     header = [
