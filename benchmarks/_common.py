@@ -236,6 +236,17 @@ def loop_qps(Np: int, t_final: float, Nc: int | None = None) -> tuple[list[Any],
     return captured, ctrl
 
 
+def loop_settings(doc: str | None, argv: list[str] | None) -> tuple[bool, float, float, int]:
+    """``--quick`` of a benchmark on the loop's QPs: (quick, seconds of the loop, seconds at
+    Np = 160, repeats): 60 s, 10 s and 3 repeats; quick 20 s, 5 s and 2."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=(doc or "").splitlines()[0] if doc else None)
+    ap.add_argument("--quick", action="store_true", help="20 s of the loop (5 s at Np = 160)")
+    quick = bool(ap.parse_args(argv).quick)
+    return (quick, 20.0, 5.0, 2) if quick else (quick, 60.0, 10.0, 3)
+
+
 def goal(ok: bool) -> str:
     """'met' / 'not met' for a goal line (reported, never asserted)."""
     return "met" if ok else "**not met**"

@@ -21,7 +21,6 @@ loop, 5 s at 160); writes ``benchmarks/RESULTS_shift.md``.
 
 from __future__ import annotations
 
-import argparse
 import copy
 import sys
 import time
@@ -89,10 +88,7 @@ def measure(qps: list, ctrl, repeats: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="20 s of the loop (5 s at Np = 160)")
-    args = ap.parse_args(argv)
-    t_loop, t_long, repeats = (20.0, 5.0, 2) if args.quick else (60.0, 10.0, 3)
+    quick, t_loop, t_long, repeats = C.loop_settings(__doc__, argv)
     started = time.time()
     results = {}
     with threadpool_limits(1):
@@ -119,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['worst'][False]:.1e} / {r['worst'][True]:.1e}", "yes" if r["auto"] else "no",
         ])  # fmt: skip
     intro = (
-        f"`python benchmarks/bench_shift.py{' --quick' if args.quick else ''}` (the QPs of "
+        f"`python benchmarks/bench_shift.py{' --quick' if quick else ''}` (the QPs of "
         f"{t_loop:g} s of the paper's loop, {t_long:g} s at Np = Nc = 160, each sequence solved "
         f"{repeats} times per warm start, alternating QP by QP; one BLAS thread; CPU time of "
         f"the thread; load at the end {C.load_average()}; {time.time() - started:.0f} s). "
@@ -133,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
         "# ProxQP: warm start from the previous answer, or from it shifted one sample", "",
         intro, "", C.table(header, rows),
     ]  # fmt: skip
-    return C.write_report("RESULTS_shift", lines, args.quick)
+    return C.write_report("RESULTS_shift", lines, quick)
 
 
 if __name__ == "__main__":

@@ -21,7 +21,6 @@ the loop, 5 s at 160); writes ``benchmarks/RESULTS_two_sided.md``.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
@@ -89,10 +88,7 @@ def measure(qps: list, ctrl, repeats: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="20 s of the loop (5 s at Np = 160)")
-    args = ap.parse_args(argv)
-    t_loop, t_long, repeats = (20.0, 5.0, 2) if args.quick else (60.0, 10.0, 3)
+    quick, t_loop, t_long, repeats = C.loop_settings(__doc__, argv)
     started = time.time()
     results = {}
     with threadpool_limits(1):
@@ -123,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
         for Np, r in results.items()
     ]
     intro = (
-        f"`python benchmarks/bench_two_sided.py{' --quick' if args.quick else ''}` (the warm "
+        f"`python benchmarks/bench_two_sided.py{' --quick' if quick else ''}` (the warm "
         f"QPs of {t_loop:g} s of the paper's loop, {t_long:g} s at Np = 160, each sequence "
         f"solved {repeats} times per form, alternating QP by QP; one BLAS thread; CPU time of "
         f"the thread; load at the end {C.load_average()}; {time.time() - started:.0f} s). "
@@ -137,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         "# ProxQP: one-sided rows against two-sided row pairs", "", intro, "",
         C.table(header, rows),
     ]  # fmt: skip
-    return C.write_report("RESULTS_two_sided", lines, args.quick)
+    return C.write_report("RESULTS_two_sided", lines, quick)
 
 
 if __name__ == "__main__":
