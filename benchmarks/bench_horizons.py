@@ -373,7 +373,11 @@ def run(quick: bool = False) -> list[C.Section]:
     cases = CASES
     rows, cold_rows = [], []
     data: dict[str, Any] = {}
-    worst_step, worst_ratio, worst_cvx, worst_share = 0.0, 0.0, np.inf, 1.0
+    worst_ratio, worst_cvx, worst_share = 0.0, np.inf, 1.0
+    # the largest step (seconds, where): on the loop (its first step and the step after
+    # reset() included), and at independent states, each after a reset()
+    worst_loop: tuple[float, str] = (0.0, "")
+    worst_cold: tuple[float, str] = (0.0, "")
     t_start = time.perf_counter()
     for Np, Nc in cases:
         print(f"[bench] horizons: Np = {Np}, Nc = {Nc}", flush=True)
@@ -386,7 +390,7 @@ def run(quick: bool = False) -> list[C.Section]:
         cvx = m["cvx"] if t["cvx"] else float("nan")
         share = r["routes"].get("proxsuite", 0) / max(1, sum(r["routes"].values()))
         mx = max(w["auvlab"])
-        worst_step = max(worst_step, mx)
+        worst_loop = max(worst_loop, (mx, f"{Np}/{Nc}"))
         worst_ratio = max(worst_ratio, auv / floor)
         worst_share = min(worst_share, share)
         if t["cvx"]:
@@ -414,7 +418,12 @@ def run(quick: bool = False) -> list[C.Section]:
             cw, ct = c["clock"].wall, c["clock"].cpu
             ca, cl = C.median(ct["auvlab"]), C.median(ct["lean"])
             cc = C.median(ct["cvx"]) if ct["cvx"] else float("nan")
-            worst_step = max(worst_step, c["first"], c["after_reset"], max(cw["auvlab"]))
+            worst_loop = max(
+                worst_loop,
+                (c["first"], f"{Np}/{Np}, first step"),
+                (c["after_reset"], f"{Np}/{Np}, after reset()"),
+            )
+            worst_cold = max(worst_cold, (max(cw["auvlab"]), f"Np = {Np}"))
             cold_rows.append(
                 [
                     Np, C.fmt_ms(c["first"]), C.fmt_ms(c["after_reset"]), C.fmt_ms(ca),
@@ -496,9 +505,15 @@ def run(quick: bool = False) -> list[C.Section]:
     sec.seconds = time.perf_counter() - t_start
     sec.goals += [
         (
-            "no step over 50 ms at Np = 10…160 (first included)",
-            f"max {worst_step * 1e3:.1f} ms",
-            worst_step <= TARGET_MAX_STEP,
+            "no step over 50 ms on the paper's loop at Np = 10…160 (first and after reset() "
+            "included)",
+            f"max {worst_loop[0] * 1e3:.1f} ms ({worst_loop[1]})",
+            worst_loop[0] <= TARGET_MAX_STEP,
+        ),
+        (
+            "no cold step over 50 ms at independent states (each after reset())",
+            f"max {worst_cold[0] * 1e3:.1f} ms ({worst_cold[1]})",
+            worst_cold[0] <= TARGET_MAX_STEP,
         ),
         (
             "auvlab / lean floor <= 1.2 at every horizon",
