@@ -287,3 +287,22 @@ def test_files_a_worker_leaves_in_tmp_are_removed(graded):
     report = graded["writes to /tmp"]
     assert report.score == report.max_score, report.table()
     assert not TMP_FILE.exists()
+
+
+@pytest.mark.skipif(not ROOT, reason="files of another user can be made only as root")
+def test_only_this_graders_worker_files_are_removed(tmp_path):
+    """Another grader on the same machine keeps its workers' files: only ``uids`` are removed."""
+    from auvlab.grading.sandbox import UID_BASE, remove_worker_files
+
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    shared.chmod(0o1777)  # world-writable, as /tmp
+    mine, other = UID_BASE + 1_000_001, UID_BASE + 1_000_002
+    files = {uid: shared / f"from_{uid}.npy" for uid in (mine, other)}
+    for uid, path in files.items():
+        path.write_bytes(b"x")
+        os.chown(path, uid, uid)
+    removed = remove_worker_files({mine}, roots=(str(shared),))
+    assert removed == [str(files[mine])]
+    assert not files[mine].exists() and files[other].exists()
+    assert remove_worker_files(set(), roots=(str(shared),)) == []

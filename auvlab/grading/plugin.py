@@ -69,7 +69,7 @@ from .proxy import (
     Zygote,
 )
 from .proxy import StudentImportError as ProxyImportError
-from .sandbox import remove_worker_files
+from .sandbox import UID_BASE, remove_worker_files
 
 __all__ = [
     "DEFAULT_TIMEOUT",
@@ -649,7 +649,8 @@ def _sandboxed_student(request: pytest.FixtureRequest, job: dict[str, Any]) -> S
         if output:
             state.outputs[nodeid] = output
         shutil.rmtree(folder, ignore_errors=True)
-        remove_worker_files()  # what the worker wrote to /tmp must not reach the next test
+        # what the worker wrote to /tmp must not reach the next test
+        remove_worker_files({UID_BASE + worker.pid})
         if left or folder.exists():
             state.emit(
                 event="problem",

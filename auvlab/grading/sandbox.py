@@ -46,6 +46,7 @@ import socket
 import sys
 import time
 import traceback
+from collections.abc import Collection
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -212,15 +213,23 @@ SHARED_TEMP_DIRS = ("/tmp", "/var/tmp", "/dev/shm")
 """World-writable folders a worker (another user) could leave files in for a later test."""
 
 
-def remove_worker_files(roots: tuple[str, ...] = SHARED_TEMP_DIRS) -> list[str]:
-    """Remove what workers' users (``UID_BASE + pid``) left in the world-writable folders.
+def remove_worker_files(
+    uids: Collection[int], roots: tuple[str, ...] = SHARED_TEMP_DIRS
+) -> list[str]:
+    """Remove what the workers' users ``uids`` (``UID_BASE + pid``) left in world-writable
+    folders.
 
     A worker running as its own user can create files only where that user may write: its own
     folder (removed after each test) and world-writable folders such as ``/tmp``. Those are
     searched here (descending only into world-writable folders, never through a symbolic
-    link), and every entry a worker's user owns is removed. Returns the removed paths. Does
-    nothing useful when the grader is not root (the workers then run as the grader's user).
+    link), and every entry one of ``uids`` owns is removed: only this grader's workers, so that
+    another grader running on the same machine keeps its workers' files. Returns the removed
+    paths. Does nothing useful when the grader is not root (the workers then run as the
+    grader's user).
     """
+    owners = {int(u) for u in uids if UID_BASE <= int(u) < UID_BASE + (1 << 23)}
+    if not owners:
+        return []
     import shutil
     import stat
 
@@ -239,7 +248,7 @@ def remove_worker_files(roots: tuple[str, ...] = SHARED_TEMP_DIRS) -> list[str]:
                 info = entry.stat(follow_symlinks=False)
             except OSError:
                 continue
-            if UID_BASE <= info.st_uid < UID_BASE + (1 << 23):
+            if info.st_uid in owners:
                 try:
                     if stat.S_ISDIR(info.st_mode):
                         shutil.rmtree(entry.path, ignore_errors=True)
