@@ -158,16 +158,22 @@ def test_the_shift_saves_iterations_on_the_paper_loop_at_the_same_answers(loop40
     assert iters[True] < 0.9 * iters[False], iters
 
 
-def test_the_same_qp_again_starts_from_its_own_answer(loop40):
+def test_the_same_qp_again_starts_from_its_own_answer(loop40, monkeypatch):
+    """Solving the same QP object again is not the next sample: no shift (an equal copy is)."""
+    from auvlab.mpc.solvers import proxqp
+
+    calls = []
+    real = proxqp._shift_results
+    monkeypatch.setattr(proxqp, "_shift_results", lambda *a: (calls.append(a[2]), real(*a))[1])
     qp = loop40[60]
     s = QPSolver(cold_start="daqp")
-    s.solve(loop40[59])
-    s.solve(qp)
-    again = s.solve(qp)  # not the next sample: unshifted, at its own answer
-    assert again.success and again.iterations <= 1
+    s.solve(loop40[59])  # the cold route: DAQP seeds the workspace
+    s.solve(qp)  # the next sample: shifted
+    assert len(calls) == 1 and calls[0] is qp.shift
+    again = s.solve(qp)
+    assert again.success and len(calls) == 1  # the same QP: from its own answer
     copy = dataclasses.replace(qp)  # another QP object (equal data): taken as the next sample
-    shifted = s.solve(copy)
-    assert shifted.success and shifted.iterations > again.iterations
+    assert s.solve(copy).success and len(calls) == 2
 
 
 def test_without_a_shift_the_warm_start_is_the_previous_answer(loop40):
