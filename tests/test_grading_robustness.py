@@ -107,6 +107,7 @@ def _foreign_modules(module: types.ModuleType, depth: int, seen: set[int]) -> se
     return out
 
 
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # scipy's deprecated namespaces
 def test_the_names_refused_on_modules_cover_what_the_allowed_modules_expose():
     seen: set[int] = set()
     foreign: set[str] = set()
