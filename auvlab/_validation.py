@@ -127,7 +127,10 @@ def as_vector(
     A scalar is accepted when ``size`` is 1. ``labels`` (one per entry) make the non-finite
     message name the signal instead of an index.
     """
-    arr = _to_float_array(value, name)
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == 1:
+        arr = value.copy()  # the common call (a float vector): nothing to convert
+    else:
+        arr = _to_float_array(value, name)
     if arr.ndim == 0 and size in (None, 1):
         arr = arr.reshape(1)
     if arr.ndim != 1 or (size is not None and arr.shape[0] != size):

@@ -293,9 +293,9 @@ def zoh(
     M *= dt
     with np.errstate(all="ignore"):
         E = scipy.linalg.expm(M)
-    F, G, h = E[:nx, :nx].copy(), E[:nx, nx : nx + nu].copy(), E[:nx, -1].copy()
-    _check_zoh(F, G, h, A, B, dt)
-    return F, G, h
+    if not np.isfinite(E[:nx]).all():  # F, G and h are these rows
+        _check_zoh(E[:nx, :nx], E[:nx, nx : nx + nu], E[:nx, -1], A, B, dt)
+    return E[:nx, :nx].copy(), E[:nx, nx : nx + nu].copy(), E[:nx, -1].copy()
 
 
 def euler_discretize(

@@ -17,9 +17,13 @@ The lean floor is what a minimal hand-written step costs on the same data: the s
 Jacobian, one ``scipy.linalg.expm`` of the augmented matrix, a prediction by the powers F^i and
 one gather of the step-response blocks, the Hessian by one matrix product over the weighted rows,
 the constraint rows by the builder's precomputed index arrays, and the best QP solver called
-directly: two lean candidates, one with ProxQP warm at auvlab's settings (the warm start
-shifted one sample where auvlab's is, ``proxqp.shifts``; DAQP seeds a new
-workspace and answers a failure), one with DAQP; the floor takes the faster median. CVXPY +
+directly: two lean candidates, one with ProxQP warm at the controller's settings (the same
+tolerances, duality-gap tolerance and dense backend as auvlab's workspaces; the warm start
+shifted one sample where auvlab's is, ``proxqp.shifts``; DAQP answers the first QP and seeds the
+workspace, and answers a failure; an answer polished where auvlab's ``polish="auto"`` polishes
+it), one with DAQP; the floor takes the faster median. (Until this version the lean ProxQP
+stopped at ProxSuite's default duality gap, 1e-4: a third fewer iterations than auvlab's
+workspaces at Np = 10 and 20, and first moves up to 1.5e-6 of the rate limit off.) CVXPY +
 Clarabel gets the same condensed QP (the lean data), as a DPP problem compiled once per horizon
 (the Hessian through its Cholesky factor as a parameter), Clarabel at tight tolerances; its step
 is the lean data, the Cholesky factor and ``problem.solve``.
@@ -77,6 +81,7 @@ class Lean:
         self.b = ctrl.builder
         self.pq = proxsuite.proxqp
         self.ws: Any = None
+        self.seeded = False
         b = self.b
         self.nx, self.nu, self.Np, self.Nc = b.nx, b.nu, b.Np, b.Nc
         i = np.arange(self.Np)[:, None, None, None]
@@ -134,37 +139,55 @@ class Lean:
         )  # fmt: skip
 
     def proxqp(self, qp: Any, seed: Any) -> tuple[np.ndarray, bool]:
-        """ProxQP warm, auvlab's settings, called directly (a new workspace seeded by DAQP;
-        the warm start shifted one sample where the controllers shift it)."""
-        from auvlab.mpc.solvers.proxqp import _shift_results, shifts
+        """ProxQP warm at the controller's settings, called directly, as auvlab's solver uses it.
 
-        pq = self.pq
+        A new workspace is seeded by DAQP's answer (which is the step's answer); later QPs
+        shift the warm start where the controllers do (``proxqp.shifts``), and an answer is
+        polished where auvlab's ``polish="auto"`` polishes it (the first after a seed, a duality
+        gap above ``polish_gap``), so that both give the same first moves."""
+        from auvlab.mpc.solvers.polish import polish
+        from auvlab.mpc.solvers.proxqp import PRIMAL_DUAL_MIN_VARIABLES, _shift_results, shifts
+
+        pq, opt = self.pq, self.ctrl.solver
         lo = np.full(qp.G.shape[0], -np.inf)
         if self.ws is None:
-            ws = pq.dense.QP(
-                qp.n, 0, qp.G.shape[0], True, pq.dense.HessianType.Dense,
-                pq.dense.DenseBackend.PrimalDualLDLT,
-            )  # fmt: skip
-            st = ws.settings
-            st.eps_abs, st.eps_rel, st.max_iter, st.max_iter_in = 1e-9, 0.0, 30, 10
-            st.check_duality_gap, st.verbose = True, False
-            st.eps_primal_inf = st.eps_dual_inf = 1e-12
+            z, _, duals = seed
+            if duals is None:
+                return np.full(qp.n, np.nan), False
+            backend = (
+                pq.dense.DenseBackend.PrimalDualLDLT
+                if qp.n >= PRIMAL_DUAL_MIN_VARIABLES
+                else pq.dense.DenseBackend.Automatic
+            )
+            ws = pq.dense.QP(qp.n, 0, qp.G.shape[0], True, pq.dense.HessianType.Dense, backend)
+            st = ws.settings  # the controller's QPSolver settings, as auvlab's ProxQP sets them
+            st.eps_abs, st.eps_rel = opt.eps_abs, 0.0
+            st.max_iter, st.max_iter_in = opt.max_iter, opt.max_iter_in
+            st.check_duality_gap, st.verbose = opt.check_duality_gap, False
+            st.eps_duality_gap_abs = max(0.1 * opt.polish_gap, opt.eps_abs)
+            st.eps_primal_inf = st.eps_dual_inf = opt.eps_infeasible
             st.initial_guess = pq.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             ws.init(qp.P, qp.q, None, None, qp.G, lo, qp.h, qp.lb, qp.ub, False)
-            z, _, duals = seed
-            if duals is not None:
-                ws.results.x = z.copy()
-                ws.results.z = np.concatenate(duals)
-            self.ws = ws
-        else:
-            if shifts(qp.shift, "auto"):  # the controllers' warm start, shifted where they do
-                _shift_results(self.ws, None, qp.shift, qp.n)
-            self.ws.update(qp.P, qp.q, None, None, qp.G, lo, qp.h, qp.lb, qp.ub, False)
+            ws.results.x = z.copy()
+            ws.results.z = np.concatenate(duals)
+            self.ws, self.seeded = ws, True
+            return np.asarray(z), True
+        if shifts(qp.shift, opt.shift_warm_start):  # shifted where the controllers shift it
+            _shift_results(self.ws, None, qp.shift, qp.n)
+        self.ws.update(qp.P, qp.q, None, None, qp.G, lo, qp.h, qp.lb, qp.ub, False)
         self.ws.solve()
-        ok = self.ws.results.info.status.name == "PROXQP_SOLVED"
+        info = self.ws.results.info
+        ok = info.status.name == "PROXQP_SOLVED"
+        z = np.array(self.ws.results.x, dtype=float)
+        if ok and (self.seeded or abs(info.duality_gap) > opt.polish_gap):
+            lam = np.asarray(self.ws.results.z, dtype=float)
+            m = qp.G.shape[0]
+            zp = polish(qp, lam[:m], lam[m:])
+            ok, z = zp is not None, z if zp is None else zp
+        self.seeded = False
         if not ok:
             self.ws = None
-        return np.asarray(self.ws.results.x if ok else np.full(qp.n, np.nan)), ok
+        return z, ok
 
 
 def _daqp(qp: Any) -> np.ndarray:
@@ -374,6 +397,8 @@ def run(quick: bool = False) -> list[C.Section]:
     rows, cold_rows = [], []
     data: dict[str, Any] = {}
     worst_ratio, worst_cvx, worst_share = 0.0, np.inf, 1.0
+    # where the floor ratio is worst, and there ProxQP's own share: lean + ProxQP / lean + DAQP
+    worst_at, worst_solver, worst_same = "", 0.0, 0.0
     # the largest step (seconds, where): on the loop (its first step and the step after
     # reset() included), and at independent states, each after a reset()
     worst_loop: tuple[float, str] = (0.0, "")
@@ -391,7 +416,10 @@ def run(quick: bool = False) -> list[C.Section]:
         share = r["routes"].get("proxsuite", 0) / max(1, sum(r["routes"].values()))
         mx = max(w["auvlab"])
         worst_loop = max(worst_loop, (mx, f"{Np}/{Nc}"))
-        worst_ratio = max(worst_ratio, auv / floor)
+        if auv / floor > worst_ratio:
+            worst_ratio, worst_at = auv / floor, f"{Np}/{Nc}"
+            worst_solver = m["lean_proxqp"] / m["lean_daqp"]
+        worst_same = max(worst_same, auv / m["lean_proxqp"])
         worst_share = min(worst_share, share)
         if t["cvx"]:
             worst_cvx = min(worst_cvx, cvx / auv)
@@ -400,7 +428,7 @@ def run(quick: bool = False) -> list[C.Section]:
                 f"{Np}/{Nc}", C.fmt_ms(auv), C.fmt_ms(C.median(w["auvlab"])), C.fmt_ms(mx),
                 C.fmt_ms(w["auvlab"][0]), C.fmt_ms(floor), f"{auv / floor:.2f}",
                 f"{C.median(w['auvlab']) / floor_w:.2f}", C.fmt_ms(m["lean_proxqp"]),
-                C.fmt_ms(m["lean_daqp"]), C.fmt_ms(cvx),
+                f"{auv / m['lean_proxqp']:.2f}", C.fmt_ms(m["lean_daqp"]), C.fmt_ms(cvx),
                 f"{cvx / auv:.1f}" if t["cvx"] else "—",
                 f"{100 * share:.1f} % ({r['routes']})", C.fmt_err(r["err"]["lean"]),
                 C.fmt_err(r["err"]["cvx"]) if t["cvx"] else "—",
@@ -409,7 +437,9 @@ def run(quick: bool = False) -> list[C.Section]:
         data[f"{Np}/{Nc}"] = {
             "auvlab_median_cpu_s": auv, "auvlab_median_wall_s": C.median(w["auvlab"]),
             "auvlab_max_s": mx, "auvlab_first_s": w["auvlab"][0], "floor_median_cpu_s": floor,
-            "floor_median_wall_s": floor_w, "cvx_median_cpu_s": cvx, "routes": r["routes"],
+            "floor_median_wall_s": floor_w, "lean_proxqp_median_cpu_s": m["lean_proxqp"],
+            "lean_daqp_median_cpu_s": m["lean_daqp"], "cvx_median_cpu_s": cvx,
+            "routes": r["routes"],
             "max_first_move_err": r["err"], "cvx_compile_s": r["cvx_compile_s"],
             "steps": len(t["auvlab"]),
         }  # fmt: skip
@@ -453,7 +483,9 @@ def run(quick: bool = False) -> list[C.Section]:
         "ratios are of the CPU time (a loaded machine's waits are not the step's), *max* and "
         "*first* (the replay's first step, cold: no previous result) are wall-clock. *floor* "
         "= the faster median of the lean step with ProxQP warm and with DAQP; *wall ratio* "
-        "is the same ratio of wall-clock medians; errors are the largest difference of the "
+        "is the same ratio of wall-clock medians; *auvlab / lean + ProxQP* compares steps "
+        "that use the same solver at the same settings (auvlab's overhead alone; where DAQP "
+        "is the floor, the rest is ProxQP against DAQP); errors are the largest difference of the "
         "first move (of either lean candidate, of CVXPY) from auvlab's, in units of the rate "
         "limit. *routes*: which route of auvlab's solver answered the QPs.\n\n"
         + C.table(
@@ -467,6 +499,7 @@ def run(quick: bool = False) -> list[C.Section]:
                 "auvlab / floor",
                 "wall ratio",
                 "lean + ProxQP",
+                "auvlab / lean + ProxQP",
                 "lean + DAQP",
                 "CVXPY+Clarabel",
                 "CVXPY / auvlab",
@@ -517,7 +550,8 @@ def run(quick: bool = False) -> list[C.Section]:
         ),
         (
             "auvlab / lean floor <= 1.2 at every horizon",
-            f"worst {worst_ratio:.2f}",
+            f"worst {worst_ratio:.2f} ({worst_at}; there lean + ProxQP / lean + DAQP = "
+            f"{worst_solver:.2f}); auvlab / lean + ProxQP at most {worst_same:.2f}",
             worst_ratio <= TARGET_FLOOR_RATIO,
         ),
         (

@@ -184,6 +184,10 @@ class CondensedQP:
         z = np.asarray(z, dtype=float)
         if z.shape != (self.q.shape[0],) or not np.isfinite(z).all():
             return float("inf")
+        return self._violation(z)
+
+    def _violation(self, z: np.ndarray) -> float:
+        """:meth:`max_violation` of a finite float (n,) array (the solvers' checked answers)."""
         worst = max(0.0, float((np.maximum(self.lb - z, z - self.ub) * self._unit).max()))
         if self.G is not None and self.G.shape[0]:
             worst = max(worst, float((self.G @ z - self.h).max()))

@@ -378,7 +378,7 @@ class QPSolver:
             z = np.asarray(z, dtype=float)
         if z is None or z.shape != (qp.n,) or not np.isfinite(z).all():
             return np.full(qp.n, np.nan), ("error" if status == "solved" else status), np.inf
-        viol = qp.max_violation(z)
+        viol = qp._violation(z)  # z is a finite (n,) float array here
         if status == "solved" and viol > self.feasibility_tol:
             status = "inaccurate"
         return z, status, viol
