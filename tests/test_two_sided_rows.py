@@ -7,6 +7,8 @@ QPs the MPC builder makes (its input bounds are such pairs, its soft state rows 
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from test_cold_start import assert_seed_is_the_solution
@@ -210,3 +212,71 @@ def test_the_controllers_input_bounds_reach_proxqp_as_two_sided_rows():
         assert ref.success
         first = slice(0, ctrl.nu)
         assert np.max(np.abs(r.du[first] - ref.du[first]) / rate) <= 1e-6
+
+
+def _counting_row_form(monkeypatch):
+    """Count the calls of RowForm.of (pairing a QP's rows from scratch)."""
+    calls = []
+    real = RowForm.of.__func__
+
+    def counted(cls, G):
+        calls.append(G.shape)
+        return real(cls, G)
+
+    monkeypatch.setattr(RowForm, "of", classmethod(counted))
+    return calls
+
+
+def test_a_form_is_kept_by_reset_only_while_the_rows_still_pair(
+    pairs_at_any_size, monkeypatch, rng
+):
+    """After reset() a new workspace takes the form found before if its QP's rows still pair
+    as they did (no new pairing), else pairs them again; the answers are the exact ones."""
+    calls = _counting_row_form(monkeypatch)
+    qp = two_sided_qp(rng)
+    solver = QPSolver(fallback=None)
+    assert solver.solve(qp).success and len(calls) == 1
+    solver.reset()
+    moved = dataclasses.replace(qp, q=qp.q + 3.0, h=qp.h + 0.05)  # same rows, another QP
+    res = solver.solve(moved)
+    assert res.success and len(calls) == 1  # the kept form, checked
+    for ref in exact(moved):
+        np.testing.assert_allclose(res.z, ref, rtol=0, atol=1e-7)
+    solver.reset()
+    G = qp.G.copy()
+    G[-1] *= 1.5  # that row's partner is no longer its negative
+    other = dataclasses.replace(qp, G=G)
+    res = solver.solve(other)
+    assert res.success and len(calls) == 2  # paired again: one pair fewer
+    ws, form = solver._proxqp._workspaces[solver._proxqp._key(other)]
+    assert ws.model.n_in == G.shape[0] - 7 and form.pairs == 7
+    for ref in exact(other):
+        np.testing.assert_allclose(res.z, ref, rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("soft", [True, False], ids=["soft state bounds", "hard state bounds"])
+def test_a_controller_pairs_its_rows_when_it_is_built(monkeypatch, soft):
+    """The first step of a controller above TWO_SIDED_MIN_SIZE does not pair rows (done when
+    it was built, from its constant rows) and gives the exact first move; with hard state
+    bounds (rows that are zero in the constant part) the first QP is paired on its own rows."""
+    sc = PaperScenario(soft_state_bounds=soft)
+    x0, u0 = sc.initial_condition()
+    calls = _counting_row_form(monkeypatch)
+    ctrl = sc.controller(40)
+    assert ctrl.builder._G0.size >= proxqp.TWO_SIDED_MIN_SIZE
+    assert len(calls) == 1  # when it was built
+    u, info = ctrl.step(x0, u0)
+    assert info.success
+    assert len(calls) == (1 if soft else 2), calls
+    _, info2 = ctrl.step(x0, u)
+    assert info2.success and info2.qp_route == "proxsuite"
+    assert len(calls) == (1 if soft else 2)
+    _, form = ctrl.solver._proxqp._workspaces[(ctrl.builder.n, 0, ctrl.builder._G0.shape[0])]
+    m_u = ctrl.builder._m_u
+    if soft:  # the input rows pair, the soft state rows cannot
+        assert form.pairs == m_u // 2
+    else:  # the hard state rows are two-sided too
+        assert form.pairs > m_u // 2
+    ref, _ = sc.controller(40, solver="daqp").step(x0, u0)
+    rate = ctrl.builder.scale_u
+    assert np.max(np.abs((u - ref)[ctrl.input_indices]) / rate) <= 1e-6

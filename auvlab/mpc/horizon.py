@@ -123,11 +123,23 @@ class RecedingHorizon:
         self.labels = labels
         self.x_ref = as_vector(x_ref, "x_ref", nx)
         self.builder = CondensedQPBuilder.from_problem(problem)
-        self.solver = default_solver(solver)
+        self.solver = default_solver(solver)  # (prepared for this builder's rows: the setter)
         self._ref_stacked = self.builder.stacked_reference(self.x_ref)  # once, not per step
         self._plan: np.ndarray | None = None  # remaining moves (m, nu) after the applied one
         self.terminal_cost: TerminalCost | None = None  # the last P="lqr" terminal cost
         self._terminal_error: str | None = None  # what the DARE raised this step, if anything
+
+    @property
+    def solver(self) -> QPSolver:
+        """The QP solver; one assigned is prepared for this builder's rows (QPSolver.prepare)."""
+        return self._solver
+
+    @solver.setter
+    def solver(self, solver: QPSolver) -> None:
+        prepare = getattr(solver, "prepare", None)  # any object with solve() and reset() will do
+        if callable(prepare):
+            prepare(self.builder.n, self.builder._G0)
+        self._solver = solver
 
     def set_reference(self, x_ref: ArrayLike) -> None:
         """Replace the reference X_M (nx,); the weights, limits, workspace and plan stay."""

@@ -259,12 +259,37 @@ class ProxQP:
         # the QP each workspace last answered or was seeded with (the same QP again is not
         # the next sample: its warm start is not shifted)
         self._last: dict[tuple[int, int, int], weakref.ref[CondensedQP]] = {}
+        # the rows' form last found for each size: structure, not a warm start, so kept by
+        # reset() and checked (RowForm.holds_for) before a new workspace takes it
+        self._forms: dict[tuple[int, int, int], RowForm] = {}
 
     def reset(self) -> None:
-        """Forget every workspace (the next solve of each size starts cold)."""
+        """Forget every workspace (the next solve of each size starts cold).
+
+        The rows' forms found so far are kept: a new workspace takes one only after checking
+        that its QP's rows still pair as they did (:meth:`RowForm.holds_for`).
+        """
         self._workspaces.clear()
         self._seeded.clear()
         self._last.clear()
+
+    def prepare_rows(self, n: int, G: np.ndarray) -> None:
+        """Find the rows' form of QPs with ``n`` variables and rows like ``G`` now.
+
+        For a controller's constant rows (the input bounds; the state rows' entries may be
+        zero here): pairing the rows of a long horizon takes milliseconds (6 ms at
+        Np = Nc = 160), which the first step would otherwise spend. A QP whose rows do not
+        pair as ``G``'s do gets its own form, as without this call.
+        """
+        key = (int(n), 0, int(G.shape[0]))
+        self._forms[key] = _form(np.asarray(G, dtype=float))
+
+    def _form_for(self, key: tuple[int, int, int], G: np.ndarray) -> RowForm:
+        """The rows' form of a new workspace for ``G``: the last one found if it holds."""
+        form = self._forms.get(key)
+        if form is None or not form.holds_for(G):
+            form = self._forms[key] = _form(G)
+        return form
 
     @staticmethod
     def _key(qp: CondensedQP) -> tuple[int, int, int]:
@@ -290,7 +315,7 @@ class ProxQP:
         pq, opt = self._pq, self.settings
         n, n_eq, _ = key = self._key(qp)
         if form is None and qp.G is not None:
-            form = _form(qp.G)
+            form = self._form_for(key, qp.G)
         C, lo, up = self._rows(qp, form)
         n_in = 0 if C is None else C.shape[0]
         # Long horizons: the primal-dual factorisation. ProxSuite's automatic choice takes the
@@ -369,7 +394,7 @@ class ProxQP:
         if ws is not None and form is not None and (qp.G is None or not form.holds_for(qp.G)):
             ws = form = None  # other rows of the same size: a new workspace
         if ws is None and qp.G is not None:
-            form = _form(qp.G)
+            form = self._form_for(key, qp.G)
         C, lo, up = self._rows(qp, form)
         if form is not None and form.pairs and lo is not None and bool(np.any(lo > up)):
             # a pair with −h_j > h_i: no z has both G_i z <= h_i and −G_i z <= h_j

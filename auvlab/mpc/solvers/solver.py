@@ -263,6 +263,18 @@ class QPSolver:
         if self._proxqp is not None:
             self._proxqp.reset()
 
+    def prepare(self, n: int, G: np.ndarray | None) -> None:
+        """Do now the set-up that the QPs of one controller share: ``n`` variables, rows like ``G``.
+
+        The controllers call it when they are built (and when a solver is assigned), with
+        their constant rows, so that the first step costs what a later cold step does: ProxQP
+        pairs the two sides of the input bounds into two-sided rows once
+        (:meth:`~auvlab.mpc.solvers.proxqp.ProxQP.prepare_rows`). Nothing else changes; a
+        qpsolvers backend ignores it.
+        """
+        if self._proxqp is not None and G is not None and G.ndim == 2 and G.shape[0]:
+            self._proxqp.prepare_rows(n, G)
+
     def solve(self, qp: CondensedQP) -> QPResult:
         """Solve ``qp``; never raises for a solver failure (check :attr:`QPResult.success`).
 
