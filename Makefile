@@ -93,6 +93,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
 	$(BIN)/python benchmarks/bench_after_failure.py
 	$(BIN)/python benchmarks/bench_screening.py
+	$(BIN)/python benchmarks/bench_newton.py
 	$(BIN)/python benchmarks/bench_two_sided.py
 	$(BIN)/python benchmarks/bench_shift.py
 	$(BIN)/python benchmarks/bench_robust.py

@@ -159,6 +159,9 @@ def test_screening_is_the_default_from_its_size_only(rng, monkeypatch):
 def test_paper_cold_first_step_at_np_80_is_screened_and_equals_quadprog(monkeypatch):
     from auvlab.paper import PaperScenario
 
+    # DAQP's screened route alone (the active-set Newton iterations that come first on a QP of
+    # this size: tests/test_newton_cold_start.py)
+    monkeypatch.setattr(exact, "NEWTON_MIN_SIZE", np.inf)
     sc = PaperScenario()
     x, u = sc.initial_condition()
     mpc = sc.controller(80)
@@ -167,7 +170,7 @@ def test_paper_cold_first_step_at_np_80_is_screened_and_equals_quadprog(monkeypa
     mpc.solver.solve = lambda qp: captured.append(qp) or real(qp)
     calls = counting(monkeypatch)
     u_new, info = mpc.step(x, u)
-    assert info.qp_route == "cold_start"
+    assert (info.qp_route, info.qp_solver) == ("cold_start", "daqp")
     qp = captured[0]
     assert calls and calls[0] < qp.G.shape[0]  # screened
     z_q, status, _, _ = solve_exact_dual(qp, "quadprog")

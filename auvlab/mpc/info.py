@@ -123,8 +123,11 @@ class StepInfo:
         reason: "Q (dare failed)", "Q (lqr failed)" (the Δu-augmented model has no
         stabilizing DARE solution), "Q (no target)".
     qp_solver : str
-        Backend whose answer was used: "proxsuite", or the exact fallback ("daqp") when ProxQP
-        failed or its answer could not be certified (:class:`~auvlab.mpc.solvers.QPResult`).
+        Backend whose answer was used: "proxsuite", the exact solver of the cold-start route
+        ("daqp", or "newton": its active-set Newton iterations on a large QP, certified by
+        :func:`~auvlab.mpc.solvers.polish`, :func:`~auvlab.mpc.solvers.exact.solve_cold`), or
+        the exact fallback ("daqp") when ProxQP failed or its answer could not be certified
+        (:class:`~auvlab.mpc.solvers.QPResult`).
     qp_route : str
         Which route of the solver answered (:attr:`~auvlab.mpc.solvers.QPResult.route`):
         "proxsuite", "cold_start" (the exact solver on a QP without a warm ProxQP workspace:

@@ -11,10 +11,19 @@ they are found violated, which gives the same minimizer at a fraction of the cos
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
 
 from ..qp import CondensedQP
+from .polish import polish_with_duals
 
-__all__ = ["EXACT_BACKENDS", "solve_exact_dual"]
+__all__ = [
+    "EXACT_BACKENDS",
+    "NEWTON_MIN_SIZE",
+    "newton_applies",
+    "solve_cold",
+    "solve_exact_dual",
+    "solve_newton",
+]
 
 EXACT_BACKENDS = ("daqp", "quadprog")
 """Active-set solvers (exact up to round-off), driven through their own APIs: valid fallbacks."""
@@ -38,7 +47,11 @@ _PRIMAL_TOL = 1e-10
 
 
 def solve_exact_dual(
-    qp: CondensedQP, name: str, *, screen: bool | None = None
+    qp: CondensedQP,
+    name: str,
+    *,
+    screen: bool | None = None,
+    start: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray | None, str, tuple[np.ndarray, np.ndarray] | None, int | None]:
     """Solve ``qp`` with an exact active-set solver through its own API, with the multipliers.
 
@@ -55,6 +68,11 @@ def solve_exact_dual(
         DAQP only: solve with a subset of the rows ``G z <= h`` and add the violated ones until
         none is (see Notes). None: screen from :data:`SCREEN_MIN_SIZE` entries of ``G``, without
         equality rows.
+    start : (rows, working) or None
+        DAQP only, screened: the first screen (sorted row indices) and DAQP's first working set
+        (its flags on the bounds and those rows), as :func:`solve_newton` leaves them, instead
+        of the rows violated at the bounds-clipped unconstrained minimizer and an empty set.
+        Ignored without screening.
 
     Returns
     -------
@@ -89,7 +107,7 @@ def solve_exact_dual(
             if screen is None:
                 screen = meq == 0 and m * n >= SCREEN_MIN_SIZE
             if screen and meq == 0 and m:
-                return _daqp_screened(qp, G, h)
+                return _daqp_screened(qp, G, h, start)
             x, lam, flag, iters = _daqp(qp, np.vstack([G, A]) if meq else G, h, b)
             if flag <= 0:
                 return None, "failed", None, None
@@ -115,6 +133,163 @@ def solve_exact_dual(
         return None, "failed", None, None
     except Exception:  # any other backend failure is reported as a status, not raised
         return None, "error", None, None
+
+
+NEWTON_MIN_SIZE = 80_000
+"""From this many entries of ``G`` (Np = Nc ≥ 80 on the paper's loop; no equality rows) the
+cold-start route first runs active-set Newton iterations (:func:`solve_newton`). At Np = 40 they
+converge on every cold QP of the loop but are no faster than screened DAQP (1.1 ms each)."""
+
+_NEWTON_ITERATIONS = 10
+"""Active-set Newton iterations before DAQP takes over from the last active set. On cold QPs of
+the paper's loop at Np = Nc = 160 about half converge in 3-7; the others change one bound and
+one row per iteration for 15 or more (a chain of input rows giving way to rate bounds), which
+DAQP finishes faster."""
+
+
+def newton_applies(qp: CondensedQP, name: str) -> bool:
+    """Whether the cold-start route tries active-set Newton iterations on ``qp`` first.
+
+    So it does with DAQP as its exact solver, rows ``G`` of at least :data:`NEWTON_MIN_SIZE`
+    entries and no equality rows.
+    """
+    G = qp.G
+    return (
+        name == "daqp"
+        and qp.A is None
+        and G is not None
+        and qp.h is not None
+        and G.shape[0] > 0
+        and G.size >= NEWTON_MIN_SIZE
+    )
+
+
+def solve_newton(
+    qp: CondensedQP,
+) -> tuple[
+    tuple[np.ndarray, str, tuple[np.ndarray, np.ndarray], int] | None,
+    tuple[np.ndarray, np.ndarray] | None,
+    int,
+]:
+    """Active-set Newton iterations on ``qp``, certified: ``(answer, start, iterations)``.
+
+    Up to ``_NEWTON_ITERATIONS`` primal-dual active-set iterations (:func:`_newton`). When the
+    active set stops changing, :func:`~auvlab.mpc.solvers.polish.polish_with_duals` solves its
+    KKT system again and checks every KKT condition (the certificate ProxQP's answers get):
+    ``answer`` is then ``(z, "solved", (lam_in, lam_box), iterations)`` as
+    :func:`solve_exact_dual` returns it. Otherwise ``answer`` is None and ``start`` is where
+    DAQP may begin (``solve_exact_dual(..., start=start)``): the rows of the last active set
+    and those its iterate violates, and its active constraints as DAQP's first working set
+    (None when a factorization failed). Measured in ``docs/design/solver.md``.
+    """
+    assert qp.G is not None
+    try:
+        guess = _newton(qp, _NEWTON_ITERATIONS)
+    except (np.linalg.LinAlgError, ValueError):  # P not positive definite, ...: DAQP decides
+        guess = None
+    if guess is None:
+        return None, None, 0
+    lam_in, lam_box, violated, converged, iters = guess
+    if converged:
+        cert = polish_with_duals(qp, lam_in, lam_box)
+        if cert is not None:
+            z, rows, box = cert
+            return (z, "solved", (rows, box), iters), None, iters
+    keep = np.union1d(np.flatnonzero(lam_in > 0), violated).astype(np.intp)
+    working = _working_set(np.concatenate([lam_box, lam_in[keep]]), keep, keep, qp.n)
+    return None, (keep, working), iters
+
+
+def solve_cold(
+    qp: CondensedQP, name: str
+) -> tuple[np.ndarray | None, str, tuple[np.ndarray, np.ndarray] | None, int | None, str]:
+    """The cold-start route's exact answer: Newton first where it applies, then ``name``.
+
+    :func:`solve_newton` when :func:`newton_applies`, and :func:`solve_exact_dual` (from
+    Newton's last active set) when Newton does not certify an answer. Returns the four values of
+    :func:`solve_exact_dual` and the method that answered: "newton" or ``name``.
+    """
+    start = None
+    spent = 0
+    if newton_applies(qp, name):
+        answer, start, spent = solve_newton(qp)
+        if answer is not None:
+            return (*answer, "newton")
+    z, status, duals, iters = solve_exact_dual(qp, name, start=start)
+    return z, status, duals, None if iters is None else iters + spent, name
+
+
+def _newton(
+    qp: CondensedQP, max_iter: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool, int] | None:
+    """Primal-dual active-set iterations on ``qp`` (bounds and rows ``G z <= h``).
+
+    From the minimizer of the cost clipped to the bounds, each iteration fixes the variables
+    at the bounds of the current guess, solves the cost on the rest with the guessed rows as
+    equalities (a Cholesky factor of the free block of P and one of the rows' Schur
+    complement), and takes as the next guess every constraint whose multiplier plus violation
+    is positive: bound i at its upper side when ``λ_i + (z_i − ub_i) > 0``, row j when
+    ``μ_j + (G_j z − h_j) > 0`` (Hintermüller, Ito and Kunisch 2003, "The primal-dual active
+    set strategy as a semismooth Newton method", SIAM J. Optim. 13(3)). Rows that are zero on
+    the free variables are left out of a solve (their constraint is decided by the bounds).
+
+    Returns ``(lam_in, lam_box, violated, converged, iterations)`` of the last guess, in
+    ProxQP's sign convention, with the rows that iterate violates; ``converged`` when the guess
+    stopped changing (the caller certifies it), or None when a factorization fails.
+    """
+    P, q, G, h, lb, ub = qp.P, qp.q, qp.G, qp.h, qp.lb, qp.ub
+    assert G is not None and h is not None
+    n, m = q.size, h.size
+    cho = scipy.linalg.cho_factor(P, lower=True, check_finite=False)
+    z = scipy.linalg.cho_solve(cho, -q, check_finite=False)
+    up, lo = z > ub, z < lb
+    z = np.clip(z, lb, ub)
+    r = G @ z - h
+    rows = r > _PRIMAL_TOL
+    mu = np.zeros(m)
+    lam = np.zeros(n)
+    for it in range(1, max_iter + 1):
+        fixed = up | lo
+        free = ~fixed
+        z = np.where(up, ub, np.where(lo, lb, 0.0))
+        zb = z[fixed]
+        rhs = -(q[free] + P[np.ix_(free, fixed)] @ zb)
+        try:
+            L = scipy.linalg.cholesky(P[np.ix_(free, free)], lower=True, check_finite=False)
+        except np.linalg.LinAlgError:
+            return None
+        act = np.flatnonzero(rows)
+        Gf = G[np.ix_(act, free)]
+        if act.size:
+            alive = np.abs(Gf).max(axis=1, initial=0.0) > 0.0
+            act, Gf = act[alive], Gf[alive]
+        mu = np.zeros(m)
+        zf = scipy.linalg.cho_solve((L, True), rhs, check_finite=False)
+        if act.size:
+            Y = scipy.linalg.solve_triangular(L, Gf.T, lower=True, check_finite=False)
+            b = Gf @ zf - (h[act] - G[np.ix_(act, fixed)] @ zb)
+            S = Y.T @ Y
+            try:
+                mu_a = scipy.linalg.cho_solve(
+                    scipy.linalg.cho_factor(S, lower=True, check_finite=False),
+                    b,
+                    check_finite=False,
+                )
+            except np.linalg.LinAlgError:  # dependent active rows: one of their multiplier sets
+                mu_a = np.linalg.lstsq(S, b, rcond=None)[0]
+            mu[act] = mu_a
+            zf = scipy.linalg.cho_solve((L, True), rhs - Gf.T @ mu_a, check_finite=False)
+        z[free] = zf
+        grad = P @ z + q + G.T @ mu
+        lam = np.where(fixed, -grad, 0.0)  # > 0 at an upper bound, < 0 at a lower one
+        r = G @ z - h
+        up2 = lam + (z - ub) > 0.0
+        lo2 = (lam + (z - lb) < 0.0) & ~up2
+        rows2 = mu + r > 0.0
+        if (up2 == up).all() and (lo2 == lo).all() and (rows2 == rows).all():
+            return mu, lam, np.flatnonzero(r > _PRIMAL_TOL), True, it
+        up, lo, rows = up2, lo2, rows2
+    return mu, lam, np.flatnonzero(r > _PRIMAL_TOL), False, max_iter
 
 
 def _daqp(
@@ -147,20 +322,31 @@ def _daqp(
 
 
 def _daqp_screened(
-    qp: CondensedQP, G: np.ndarray, h: np.ndarray
+    qp: CondensedQP,
+    G: np.ndarray,
+    h: np.ndarray,
+    start: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray | None, str, tuple[np.ndarray, np.ndarray] | None, int | None]:
-    """:func:`solve_exact_dual` with DAQP on screened rows (its Notes)."""
+    """:func:`solve_exact_dual` with DAQP on screened rows (its Notes).
+
+    ``start = (rows, working)``: the first screen (sorted row indices) and DAQP's flags on the
+    bounds and those rows to start from (:func:`solve_cold`), instead of the rows violated at
+    the clipped unconstrained minimizer and an empty working set.
+    """
     n, m = qp.n, G.shape[0]
-    try:
-        z0 = np.linalg.solve(qp.P, -qp.q)
-    except np.linalg.LinAlgError:
-        z0 = np.zeros(n)
-    z0 = np.clip(z0, qp.lb, qp.ub)
     empty = np.zeros(0)
-    keep = np.flatnonzero(G @ z0 - h > _PRIMAL_TOL) if np.isfinite(z0).all() else empty
+    working: np.ndarray | None = None
+    if start is not None:
+        keep, working = start
+    else:
+        try:
+            z0 = np.linalg.solve(qp.P, -qp.q)
+        except np.linalg.LinAlgError:
+            z0 = np.zeros(n)
+        z0 = np.clip(z0, qp.lb, qp.ub)
+        keep = np.flatnonzero(G @ z0 - h > _PRIMAL_TOL) if np.isfinite(z0).all() else empty
     keep = keep.astype(np.intp)
     iterations = rounds = 0
-    working = None
     while True:
         x, lam, flag, iters = _daqp(qp, G[keep], h[keep], empty, working)
         if flag <= 0 and working is not None:  # not from that working set: from an empty one

@@ -12,7 +12,7 @@ from scipy.linalg.lapack import dgesv
 
 from ..qp import CondensedQP
 
-__all__ = ["polish"]
+__all__ = ["polish", "polish_with_duals"]
 
 
 def polish(
@@ -69,6 +69,23 @@ def polish(
     >>> polish(qp, np.zeros(0), np.array([0.0])) is None   # interior guess z = 2 breaks ub
     True
     """
+    out = polish_with_duals(qp, lam_in, lam_box, tol=tol)
+    return None if out is None else out[0]
+
+
+def polish_with_duals(
+    qp: CondensedQP,
+    lam_in: np.ndarray,
+    lam_box: np.ndarray,
+    *,
+    tol: float = 1e-9,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """:func:`polish`, with the multipliers that certify the answer: ``(z, lam_in, lam_box)``.
+
+    ``lam_in`` (m,) >= 0 for the rows, ``lam_box`` (n,) > 0 at an upper bound and < 0 at a
+    lower one (ProxQP's convention, as the exact backends return them for a seed). None when the
+    guess does not certify.
+    """
     P, q, lb, ub = qp.P, qp.q, qp.lb, qp.ub
     n = q.shape[0]
     # Fewest numpy calls: this runs at every MPC step, where each call costs about a microsecond.
@@ -118,15 +135,23 @@ def polish(
         from scipy.optimize import nnls  # rare: not imported with auvlab
 
         N = np.vstack([GA, np.eye(n)[upper], -np.eye(n)[lower]])
-        _, rnorm = nnls(N.T, -(P @ z + q))
+        y, rnorm = nnls(N.T, -(P @ z + q))
         if rnorm > 1e-3 * tol * scale_d * np.sqrt(n):
             return None
+        n_up = int(upper.sum())
+        lam = y[:na]
+        mu = np.zeros(n)
+        mu[upper] = y[na : na + n_up]
+        mu[lower] = y[na + n_up :]
     if G.shape[0] and float(((G @ z - h) / (1.0 + np.abs(h))).max()) > tol:
         return None
     b_unit = 1.0 + np.abs(np.where(ub < np.inf, ub, 0.0))
     if float(((z - ub) / b_unit).max()) > tol or float(((lb - z) / b_unit).max()) > tol:
         return None
-    return z
+    rows = np.zeros(G.shape[0])
+    rows[act] = np.maximum(lam, 0.0)
+    box = np.where(upper, np.maximum(mu, 0.0), np.where(lower, -np.maximum(mu, 0.0), 0.0))
+    return z, rows, box
 
 
 def _kkt_solve(K: np.ndarray, rhs: np.ndarray, tol: float) -> np.ndarray | None:

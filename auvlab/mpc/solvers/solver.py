@@ -36,7 +36,7 @@ from ..._validation import check_int, check_positive
 from ...exceptions import ConfigurationError
 from ..qp import CondensedQP
 from .crosscheck import solve_qpsolvers
-from .exact import EXACT_BACKENDS, solve_exact_dual
+from .exact import EXACT_BACKENDS, newton_applies, solve_exact_dual, solve_newton
 from .proxqp import ProxQP
 
 __all__ = ["QPResult", "QPSolver"]
@@ -72,7 +72,9 @@ class QPResult:
     slack : float
         Slack of the soft state bounds (0.0 without).
     solver : str
-        Backend whose answer is returned ("proxsuite", or the fallback's name).
+        Backend whose answer is returned ("proxsuite", the cold start's or the fallback's name;
+        "newton" for the cold start's active-set Newton answer on a large QP,
+        :func:`~auvlab.mpc.solvers.exact.solve_cold`).
     polished : bool
         The answer is ProxQP's, certified and made exact by :func:`polish` (False for an
         answer used as ProxQP returned it, see ``QPSolver(polish=...)``).
@@ -160,7 +162,9 @@ class QPSolver:
         from a seeded workspace is always polished (``docs/design/solver.md``, where the
         alternatives after a failure are measured). Falls through to ProxQP when the exact
         solver fails. The controllers use "daqp" (:func:`~auvlab.mpc.horizon.default_solver`);
-        ignored without ``warm_start``.
+        with "daqp", a large QP gets active-set Newton iterations first, and DAQP runs only when
+        they do not end in a certified answer (:func:`~auvlab.mpc.solvers.exact.solve_cold`).
+        Ignored without ``warm_start``.
     **solver_options
         Extra keyword arguments for the qpsolvers backend (override auvlab's tight defaults).
 
@@ -306,12 +310,12 @@ class QPSolver:
                 and self._proxqp.is_fresh(qp)
             ):
                 try:
-                    zc, sc, vc, ic = self._exact(qp, self.cold_start, seed=True)
+                    zc, sc, vc, ic, method = self._exact(qp, self.cold_start, seed=True)
                 except Exception as exc:  # ProxQP gets its turn
                     sc, error = "error", f"{self.cold_start}: {type(exc).__name__}: {exc}"
                 if sc == "solved":
                     answered, used, route, z, status, viol, iters = (
-                        True, self.cold_start, "cold_start", zc, sc, vc, ic,
+                        True, method, "cold_start", zc, sc, vc, ic,
                     )  # fmt: skip
             if not answered:
                 zp: np.ndarray | None
@@ -323,7 +327,7 @@ class QPSolver:
             if status != "solved" and self.fallback:
                 for name in self.fallback:
                     try:
-                        zf, sf, vf, _ = self._exact(qp, name, seed=False)
+                        zf, sf, vf, _, _ = self._exact(qp, name, seed=False)
                     except Exception as exc:
                         error = error or f"{name}: {type(exc).__name__}: {exc}"
                         continue
@@ -363,20 +367,35 @@ class QPSolver:
 
     def _exact(
         self, qp: CondensedQP, name: str, *, seed: bool
-    ) -> tuple[np.ndarray, str, float, int | None]:
+    ) -> tuple[np.ndarray, str, float, int | None, str]:
         """Solve ``qp`` with the exact backend ``name`` (checked); with ``seed``, seed ProxQP.
 
-        Returns (z, status, max violation, iterations). Raises what the backend raises (the
-        callers turn it into a status).
+        With ``seed`` (the cold-start route) a large QP gets active-set Newton iterations
+        first (:func:`~auvlab.mpc.solvers.exact.solve_newton`; DAQP then starts from their last
+        active set when they do not certify an answer). Returns (z, status, max
+        violation, iterations, method: "newton" or ``name``). Raises what the backend raises
+        (the callers turn it into a status).
         """
-        zf, sf, duals, iters = solve_exact_dual(qp, name)
+        method, start, spent = name, None, 0
+        zf: np.ndarray | None
+        duals: tuple[np.ndarray, np.ndarray] | None
+        iters: int | None
+        answer = None
+        if seed and newton_applies(qp, name):
+            answer, start, spent = solve_newton(qp)
+        if answer is not None:
+            zf, sf, duals, iters = answer
+            method = "newton"
+        else:
+            zf, sf, duals, iters = solve_exact_dual(qp, name, start=start)
+            iters = None if iters is None else iters + spent
         zf, sf, vf = self._checked(qp, zf, sf)
         if seed and sf == "solved" and duals is not None and self._proxqp is not None:
             try:
                 self._proxqp.seed(qp, zf, *duals)
             except Exception:  # a workspace that cannot be made: the next solve starts cold
                 self._proxqp.reset()
-        return zf, sf, vf, iters
+        return zf, sf, vf, iters, method
 
     def _checked(
         self, qp: CondensedQP, z: np.ndarray | None, status: str
