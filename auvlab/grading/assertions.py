@@ -71,7 +71,7 @@ def format_value(value: Any, *, precision: int = 6) -> str:
             if isinstance(value, float | np.floating)
             else str(value)
         )
-    if isinstance(value, np.ndarray | list | tuple):
+    if isinstance(value, np.ndarray | list | tuple) and _not_a_number(value) is None:
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
@@ -117,6 +117,33 @@ def _index_text(index: tuple[int, ...]) -> str:
     return text
 
 
+def _shape_text(shape: tuple[int, ...]) -> str:
+    return f"{shape} (a single number)" if shape == () else str(shape)
+
+
+def _not_a_number(value: Any) -> str | None:
+    """What in ``value`` only looks numeric to numpy (text, None), or None if nothing does.
+
+    ``np.asarray(["0.5", None], dtype=float)`` is ``[0.5, nan]``: text would pass as the number
+    it spells and None as a missing value, so both are named before any conversion.
+    """
+    if isinstance(value, str | bytes):
+        return "it is text, not a number"
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError):  # ragged and the like: said by the conversion below
+        return None
+    if raw.dtype.kind not in "USO":
+        return None
+    for index, entry in np.ndenumerate(raw):
+        if entry is None or isinstance(entry, str | bytes):
+            what = "None" if entry is None else f"the text {str(entry)!r}"
+            if raw.ndim == 0:
+                return f"it is {what}" if entry is None else "it is text, not a number"
+            return f"entry {_index_text(tuple(int(i) for i in index))} is {what}, not a number"
+    return None
+
+
 def assert_shape(
     actual: Any,
     shape: tuple[int, ...],
@@ -144,25 +171,42 @@ def assert_shape(
     call = describe_call(name, inputs)
     shape = tuple(shape)
     if actual is None:
+        wanted = "a single number" if shape == () else f"an array of shape {shape}"
         raise AssertionError(
-            f"{call}: returned None, expected an array of shape {shape} "
-            "(did you forget the `return` statement?)."
+            f"{call}: returned None, expected {wanted} (did you forget the `return` statement?)."
+        )
+    not_a_number = _not_a_number(actual)
+    if not_a_number is not None:
+        raise AssertionError(
+            f"{call}: returned {type(actual).__name__} {format_value(actual)}, which is not a "
+            f"numeric array of shape {_shape_text(shape)}: {not_a_number}."
         )
     try:
         complex_values = np.iscomplexobj(actual)
     except (TypeError, ValueError):  # not an array at all: said below
         complex_values = False
     if complex_values:
-        raise AssertionError(f"{call}: returned complex values, expected real ones.")
+        try:
+            real_valued = not np.any(np.imag(np.asarray(actual)))
+        except (TypeError, ValueError):
+            real_valued = False
+        why = (
+            " (every imaginary part is 0: return the real part, e.g. np.real(...))"
+            if real_valued
+            else ""
+        )
+        raise AssertionError(f"{call}: returned complex values, expected real ones{why}.")
     try:
         arr = np.asarray(actual, dtype=float)
     except (TypeError, ValueError) as exc:
         raise AssertionError(
             f"{call}: returned {type(actual).__name__} {format_value(actual)}, which is not a "
-            f"numeric array of shape {shape} ({exc})."
+            f"numeric array of shape {_shape_text(shape)} ({exc})."
         ) from None
     if arr.shape != shape:
-        raise AssertionError(f"{call}: wrong shape: got {arr.shape}, expected {shape}.")
+        raise AssertionError(
+            f"{call}: wrong shape: got {_shape_text(arr.shape)}, expected {_shape_text(shape)}."
+        )
     return arr
 
 
@@ -215,13 +259,21 @@ def diagnose(
                         f"every entry is the expected one divided by {label} = {f:g}",
                     )
                 )
+        single = actual.size == 1
         if close(actual, -expected):
-            out.append(("sign", "every entry has the wrong sign"))
+            what = "your value has" if single else "every entry has"
+            out.append(("sign", f"{what} the wrong sign"))
         elif not out:
             k = int(np.argmax(np.abs(expected)))
             c = actual.flat[k] / expected.flat[k]
             if np.isfinite(c) and abs(c - 1.0) > 1e-6 and c != 0 and close(actual, c * expected):
-                out.append(("scale", f"every entry is off by the same factor {c:.6g}"))
+                # any wrong number is some multiple of the right one: for a single number this
+                # is its ratio, not a pattern among entries
+                out.append(
+                    ("scale", f"your value is {c:.6g} times the expected one")
+                    if single
+                    else ("scale", f"every entry is off by the same factor {c:.6g}")
+                )
     if actual.ndim == 2 and actual.shape[0] == actual.shape[1] > 1:
         if not close(actual, actual.T) and close(actual.T, expected):
             out.append(("transposed", "your matrix is the transpose of the expected one"))
@@ -234,9 +286,12 @@ def diagnose(
                 break
             match.append(js[0])
         else:
-            moved = [(i + 1, j + 1) for i, j in enumerate(match) if i != j]
-            if moved:
-                where = ", ".join(f"your row {i} is row {j}" for i, j in moved[:4])
+            moved = [(i, j) for i, j in enumerate(match) if i != j]
+            if moved and actual.ndim == 1:  # entries, numbered as the index in the message
+                where = ", ".join(f"your entry [{i}] is entry [{j}]" for i, j in moved[:4])
+                out.append(("rows", f"the entries are right but in the wrong order ({where})"))
+            elif moved:
+                where = ", ".join(f"your row {i + 1} is row {j + 1}" for i, j in moved[:4])
                 out.append(("rows", f"the rows are right but in the wrong order ({where})"))
     outside = np.abs(actual - expected) > atol + rtol * np.abs(expected)
     if int(outside.sum()) == 1 and actual.size > 1:

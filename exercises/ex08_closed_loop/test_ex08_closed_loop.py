@@ -171,6 +171,13 @@ class ScriptedController:
             u[auv.InputIdx.N] = np.nan
         return u, {"k": k}
 
+    def __repr__(self) -> str:  # how the controller is named in a message
+        return (
+            "ScriptedController()"
+            if self.nan_at is None
+            else f"ScriptedController(nan_at={self.nan_at})"
+        )
+
 
 def _start() -> tuple[np.ndarray, np.ndarray]:
     x0, u0 = _trim(0.5, 10.0)
@@ -263,7 +270,13 @@ def test_closed_loop_number_of_steps_and_record(student):
     result = student.simulate_closed_loop(ctrl, x0, u0, 1.2, substeps=1, label="run A")
     arrays = _result_arrays(result, "simulate_closed_loop", inputs, 5)  # round(4.8) = 5
     assert arrays["u"].shape == (5, 5)
-    infos = list(getattr(result, "info", ()))
+    info = getattr(result, "info", ())
+    if info is None or isinstance(info, str) or not hasattr(info, "__len__"):
+        raise AssertionError(
+            f"{describe_call('simulate_closed_loop', inputs)}: info is {info!r:.80}, expected the "
+            "tuple of the infos controller.step returned, one per step, in order."
+        )
+    infos = list(info)
     checks = [
         (float(getattr(result, "dt", np.nan)), 0.25, "dt"),
         (len(infos), 5, "len(info)"),
@@ -281,6 +294,20 @@ def test_closed_loop_number_of_steps_and_record(student):
                 f"{describe_call('simulate_closed_loop', inputs)}: wrong {what}: got {got!r}, "
                 f"expected {expected!r}."
             )
+    # 1.1 s / 0.25 s = 4.4 samples: round() gives 4; the ceiling gives 5 (and the floor of the
+    # 4.8 samples above 4), so the two runs tell round() from both
+    short = {"controller": "ScriptedController()", "t_final": 1.1}
+    try:
+        _result_arrays(
+            student.simulate_closed_loop(ScriptedController(), x0, u0, 1.1, substeps=1),
+            "simulate_closed_loop",
+            short,
+            4,
+        )
+    except AssertionError as exc:
+        raise AssertionError(
+            f"{exc}\n  hint: N = round(t_final / dt) = round(4.4) = 4 samples, not the ceiling"
+        ) from None
 
 
 @pytest.mark.points(1)
@@ -428,8 +455,12 @@ def test_perturbation_growth_numbers(student, case):
     J = GROWTH_CASES[case]
     _, rho, gain = _answer(student, J)
     _, rho_expected, gain_expected = key.perturbation_growth(J)
+    rho, gain = (
+        assert_shape(value, (), name=f"{what} of perturbation_growth", inputs={"J": J})
+        for value, what in [(rho, "spectral_radius"), (gain, "one_step_gain")]
+    )
     assert_close(
-        np.array([rho, gain], dtype=float),
+        np.array([rho, gain]),
         [rho_expected, gain_expected],
         name="perturbation_growth",
         inputs={"J": J},

@@ -354,13 +354,20 @@ CRAB_CASES = {  # (speed through the water, current NED, track)
 }
 
 
-def _crab(student, case: str) -> np.ndarray:
+def _crab(student, case: str) -> tuple[np.ndarray, str]:
+    """[heading wrapped to [-π, π), ground speed] and a note on the heading as returned."""
     speed, current, track = CRAB_CASES[case]
     inputs = {"speed": speed, "current": current, "track": track}
     got = grading.assert_shape(
         student.crab_heading(speed, list(current), track), (2,), name="crab_heading", inputs=inputs
     )
-    return np.array([auv.wrap_to_pi(got[0]), got[1]])
+    heading = float(auv.wrap_to_pi(got[0]))
+    note = ""
+    if np.isfinite(got[0]) and abs(got[0] - heading) > 1e-9:
+        note = f"; your heading {got[0]:.6g} is shown as {heading:.6g}, the same angle in [-π, π)"
+        if abs(got[0]) > 2.0 * np.pi + 1e-6:
+            note += " — more than 2π in size: the heading is in radians, not degrees"
+    return np.array([heading, got[1]]), note
 
 
 @pytest.mark.points(2)
@@ -368,8 +375,9 @@ def _crab(student, case: str) -> np.ndarray:
 def test_crab_heading(student, case):
     """[heading ψ = χ − asin(c_⊥/U), ground speed √(U² − c_⊥²) + c_∥] (heading compared mod 2π)."""
     speed, current, track = CRAB_CASES[case]
+    got, note = _crab(student, case)
     assert_close(
-        _crab(student, case),
+        got,
         key.crab_heading(speed, current, track),
         name="crab_heading",
         inputs={"speed": speed, "current": current, "track": track},
@@ -377,7 +385,7 @@ def test_crab_heading(student, case):
         atol=1e-12,
         hint="index 0: the heading; the cross-track current must be cancelled by the cross-track "
         "part of the velocity through the water, U sin(ψ − χ) — a right triangle with U as "
-        "its hypotenuse; index 1: the speed over ground along the track",
+        "its hypotenuse; index 1: the speed over ground along the track" + note,
     )
 
 
@@ -386,7 +394,7 @@ def test_crab_heading(student, case):
 def test_crab_heading_holds_the_track(student, case):
     """U [cos ψ, sin ψ] + c has no cross-track part, and its along-track part is your speed."""
     speed, current, track = CRAB_CASES[case]
-    heading, ground_speed = _crab(student, case)
+    (heading, ground_speed), note = _crab(student, case)
     over_ground = speed * np.array([np.cos(heading), np.sin(heading)]) + np.array(current[:2])
     along = np.array([np.cos(track), np.sin(track)])
     across = np.array([-np.sin(track), np.cos(track)])
@@ -398,5 +406,5 @@ def test_crab_heading_holds_the_track(student, case):
         rtol=1e-9,
         atol=1e-12,
         hint="shown: [cross-track, along-track] velocity over ground at your heading; expected "
-        "[0, your ground speed]",
+        "[0, your ground speed]" + note,
     )

@@ -396,11 +396,29 @@ def _ekf_result(student, case: dict, kind: str) -> tuple[np.ndarray, np.ndarray,
     return xi, P, shown
 
 
+EULER = (
+    "the prediction used Euler's step, F = I + A dt and h = f dt; discretize exactly (zero-order "
+    "hold): [F h; 0 1] = expm([[A, f], [0, 0]] dt)"
+)
+
+
+def _euler_step(case: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The cycle with F = I + A Δt and h = f Δt in place of the exact ZOH (for the feedback)."""
+    A, _, f = DisturbanceModel().ekf_model(np.array(case["xi"], dtype=float), case["u"])
+    F = np.eye(len(f)) + A * DT
+    x_pred = case["xi"] + f * DT
+    P_pred = F @ case["P"] @ F.T + case["Q"]
+    C, R = case["C"], case["R"]
+    K = P_pred @ C.T @ np.linalg.inv(C @ P_pred @ C.T + R)
+    return x_pred + K @ (case["y"] - C @ x_pred), (np.eye(len(f)) - K @ C) @ P_pred
+
+
 def _mistakes(case: dict, part: int) -> dict:
     return {
         JACOBIAN_POINT: _library_step(case, jacobian_at_prediction=True)[part],
         WRONG_ORDER: _library_step(case, order="update-predict")[part],
         NO_DISTURBANCE: _library_step(case, disturbance=False)[part],
+        EULER: _euler_step(case)[part],
     }
 
 

@@ -234,9 +234,12 @@ def test_unwind_samples(student, case):
     expected = key.unwind_samples(n_peak, n_final, rate, dt)
     call = describe_call("unwind_samples", inputs)
     if isinstance(got, bool) or not isinstance(got, numbers.Integral):
+        # a float is shown as one (71.0, not 71): its type is what is wrong
+        real = isinstance(got, numbers.Real) and not isinstance(got, bool)
+        shown = repr(float(got)) if real else format_value(got)
         raise AssertionError(
-            f"{call}: returned {type(got).__name__} {format_value(got)}, expected an int (a "
-            "number of samples)."
+            f"{call}: returned {type(got).__name__} {shown}, expected an int (a number of "
+            "samples): convert it, e.g. int(math.ceil(...))."
         )
     if int(got) != expected:
         raise AssertionError(

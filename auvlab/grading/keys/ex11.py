@@ -226,6 +226,11 @@ def check_design(value: object, scenario: PaperScenario | None = None) -> dict[s
             f"{lacking} has none (an unweighted move makes the QP's Hessian singular)"
         )
     P = value.get("P", "Q")
+    if not isinstance(P, str):  # e.g. a matrix: P names the terminal cost, not its value
+        raise ConfigurationError(
+            f"design['P']: expected one of {list(TERMINALS)} (the name of the terminal cost; "
+            f"the grader computes its matrix), got {type(P).__name__}"
+        )
     if P not in TERMINALS:
         raise ConfigurationError(f"design['P']: expected one of {list(TERMINALS)}, got {P!r}")
     out["P"] = P
