@@ -9,6 +9,8 @@ and the paper's controller at Np = 40, first step and after ``reset()``.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from test_cold_start import assert_seed_is_the_solution, random_qp
@@ -206,3 +208,28 @@ def test_paper_controller_cold_steps_at_np_80_equal_quadprog_and_proxqp_follows(
         z_q, status, _, _ = solve_exact_dual(qp, "quadprog")
         assert status == "solved"
         assert np.max(np.abs(r.du[:2] - z_q[:2] * qp.scale[:2]) / rate) <= 1e-8
+
+
+def test_a_chain_of_rows_giving_way_one_at_a_time_is_left_to_daqp_early():
+    """On the paper's first QP at Np = Nc = 160 the propeller's input rows leave the guess one
+    per iteration (52 iterations to converge): the iterations stop after two such trades and
+    DAQP, started from their last active set, gives quadprog's answer."""
+    from test_screened_daqp import _paper_first_qp
+
+    qp = _paper_first_qp(160)
+    assert newton_applies(qp, "daqp")
+    guess = exact._newton(qp, 60)
+    assert guess is not None
+    _, _, _, converged, iters = guess
+    assert not converged and iters == 4
+    z, status, duals, _, method = solve_cold(qp, "daqp")
+    assert (status, method) == ("solved", "daqp")
+    z_q, status_q, _, _ = solve_exact_dual(qp, "quadprog")
+    assert status_q == "solved"
+    assert np.max(np.abs(z - z_q)) <= 1e-7
+    lam_in, lam_box = duals
+    scale = 1.0 + float(np.abs(qp.q).max())
+    ub = np.where(np.isfinite(qp.ub), qp.ub, 1e30)  # the slack's upper bound is infinite
+    bounded = dataclasses.replace(qp, ub=ub)
+    for name, value in kkt_residuals(bounded, z, lam_in, lam_box).items():
+        assert value <= 1e-7 * scale, name

@@ -140,11 +140,12 @@ NEWTON_MIN_SIZE = 80_000
 cold-start route first runs active-set Newton iterations (:func:`solve_newton`). At Np = 40 they
 converge on every cold QP of the loop but are no faster than screened DAQP (1.1 ms each)."""
 
-_NEWTON_ITERATIONS = 10
-"""Active-set Newton iterations before DAQP takes over from the last active set. On cold QPs of
-the paper's loop at Np = Nc = 160 about half converge in 3-7; the others change one bound and
-one row per iteration for 15 or more (a chain of input rows giving way to rate bounds), which
-DAQP finishes faster."""
+_NEWTON_ITERATIONS = 6
+"""Active-set Newton iterations at most before DAQP takes over from the last active set. On
+cold QPs of the paper's loop at Np = Nc = 160 half to nearly all converge in 1-6 (depending on
+the states); the others trade one row for one bound per iteration for 15 or more (a chain of
+input rows giving way to rate bounds, stopped after two such iterations: :func:`_newton`),
+which DAQP finishes faster."""
 
 
 def newton_applies(qp: CondensedQP, name: str) -> bool:
@@ -233,6 +234,10 @@ def _newton(
     set strategy as a semismooth Newton method", SIAM J. Optim. 13(3)). Rows that are zero on
     the free variables are left out of a solve (their constraint is decided by the bounds).
 
+    The iterations stop early, unconverged, when two running each trade one row of the guess
+    for one bound: a chain of rows that gives way one per iteration (on the paper's first QP at
+    Np = Nc = 160 the input rows of the propeller after step 104, 52 iterations to converge).
+
     Returns ``(lam_in, lam_box, violated, converged, iterations)`` of the last guess, in
     ProxQP's sign convention, with the rows that iterate violates; ``converged`` when the guess
     stopped changing (the caller certifies it), or None when a factorization fails.
@@ -248,6 +253,7 @@ def _newton(
     rows = r > _PRIMAL_TOL
     mu = np.zeros(m)
     lam = np.zeros(n)
+    crawled = False
     for it in range(1, max_iter + 1):
         fixed = up | lo
         free = ~fixed
@@ -286,8 +292,17 @@ def _newton(
         up2 = lam + (z - ub) > 0.0
         lo2 = (lam + (z - lb) < 0.0) & ~up2
         rows2 = mu + r > 0.0
-        if (up2 == up).all() and (lo2 == lo).all() and (rows2 == rows).all():
+        bounds_in = int(((up2 | lo2) & ~fixed).sum())
+        bounds_changed = int((up2 != up).sum() + (lo2 != lo).sum())
+        rows_changed = int((rows2 != rows).sum())
+        if bounds_changed == 0 and rows_changed == 0:
             return mu, lam, np.flatnonzero(r > _PRIMAL_TOL), True, it
+        # one bound in for one row out, twice running: a chain of rows giving way to bounds one
+        # at a time (52 iterations on the paper's first QP at Np = 160), left to DAQP
+        step = bounds_changed == bounds_in == 1 and rows_changed == int((rows & ~rows2).sum()) == 1
+        if step and crawled:
+            return mu, lam, np.flatnonzero(r > _PRIMAL_TOL), False, it
+        crawled = step
         up, lo, rows = up2, lo2, rows2
     return mu, lam, np.flatnonzero(r > _PRIMAL_TOL), False, max_iter
 
