@@ -13,7 +13,9 @@ solutions (in units of the per-step rate limit).
 A second table times the whole first step of a fresh ``PaperScenario().controller(Np)`` from
 the paper's start (built before the clock starts), with the controllers' default and with
 screening switched off (``exact.SCREEN_MIN_SIZE`` raised), alternating, CPU time, at Np = Nc =
-40, 80, 160: medians and the largest of each, and the median ratio.
+40, 80, 160: medians and the largest of each, and the median ratio; the active-set Newton
+iterations that the cold route runs first from ``exact.NEWTON_MIN_SIZE`` are switched off here
+(``bench_newton.py`` measures them).
 
 Run alone: ``python benchmarks/bench_screening.py [--quick]`` (about 1 minute; quick: 4 states
 per horizon); writes ``benchmarks/RESULTS_screening.md``.
@@ -109,6 +111,8 @@ def first_steps(Np: int, pairs: int) -> dict:
     sc.controller(Np).step(x0, u0)  # whatever is made once per process, outside the clock
     cpu: dict[bool, list[float]] = {False: [], True: []}
     default = exact.SCREEN_MIN_SIZE
+    newton = exact.NEWTON_MIN_SIZE
+    exact.NEWTON_MIN_SIZE = np.iinfo(np.int64).max  # DAQP's routes only (bench_newton.py)
     try:
         for k in range(pairs):
             for screen in (True, False) if k % 2 == 0 else (False, True):
@@ -120,6 +124,7 @@ def first_steps(Np: int, pairs: int) -> dict:
                 assert info.success and info.qp_route == "cold_start"
     finally:
         exact.SCREEN_MIN_SIZE = default
+        exact.NEWTON_MIN_SIZE = newton
     return {
         "full_ms": 1e3 * float(np.median(cpu[False])),
         "full_max_ms": 1e3 * max(cpu[False]),
