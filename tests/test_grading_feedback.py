@@ -4,7 +4,8 @@ Each case is one answer in an unusual form or with a classic mistake: a number r
 (numpy would read ``"0.8"`` as 0.8), None inside a tuple (numpy would read it as nan), an
 eigenvalue instead of its modulus (complex), degrees where radians are expected, the ceiling of
 the number of samples, Euler's step in place of the exact zero-order hold, a terminal weight
-given as a matrix. The graded test functions are plain functions of ``student``; most cases call
+given as a matrix, and answers that are 0 (or always raise) where a property test would score
+them; and a folder of the student's named like an exercise. The graded test functions are plain functions of ``student``; most cases call
 them directly with a stand-in module, one goes through the grader and its worker process.
 """
 
@@ -19,6 +20,7 @@ import numpy as np
 import pytest
 
 import auvlab as auv
+from auvlab import cli
 from auvlab.exceptions import ConfigurationError
 from auvlab.grading import assert_close, assert_shape
 from auvlab.grading.keys import ex08 as key08
@@ -84,6 +86,54 @@ def test_a_wrong_single_number_is_not_a_pattern_of_entries():
 def test_a_swapped_vector_names_entries_by_their_index():
     msg = _message(assert_close, [0.6, 0.88], [0.88, 0.6], name="roll_mode")
     assert "your entry [0] is entry [1]" in msg and "row" not in msg
+
+
+# ---------------------------------------------------------------------------------------------
+# answers that are 0 (or always raise) do not score on the property tests
+
+
+def test_ex02_a_zero_coriolis_matrix_does_not_score_on_its_properties():
+    t = _tests("ex02")
+    zero = SimpleNamespace(rigid_body_coriolis=lambda mass, r_g, inertia, nu: np.zeros((6, 6)))
+    case = t.CASES[1].values
+    assert "zero matrix" in _message(t.test_rigid_body_coriolis_does_no_work, zero, *case)
+    assert "zero matrix" in _message(t.test_rigid_body_coriolis_depends_only_on_rates, zero, *case)
+    right = SimpleNamespace(rigid_body_coriolis=auv.rigid_body_coriolis)
+    t.test_rigid_body_coriolis_does_no_work(right, *case)
+    t.test_rigid_body_coriolis_depends_only_on_rates(right, *case)
+
+
+def test_ex03_propeller_terms_that_are_zero_everywhere_do_not_score():
+    t = _tests("ex03")
+
+    def zeros(vehicle, u, n_rpm):
+        z = np.zeros_like(np.asarray(u, dtype=float))
+        return z, z.copy(), z.copy()
+
+    msg = _message(
+        t.test_propeller_terms_vanish_at_the_steady_speed,
+        SimpleNamespace(propeller_terms=zeros),
+        400.0,
+    )
+    assert "thrust is 0, expected > 0" in msg
+    right = SimpleNamespace(propeller_terms=auv.vehicles.npsauv.propeller_terms)
+    t.test_propeller_terms_vanish_at_the_steady_speed(right, 400.0)
+
+
+def test_ex10_a_target_that_always_raises_does_not_score():
+    t = _tests("ex10")
+
+    def never(*args, **kwargs):
+        raise auv.exceptions.InfeasibleError("no target")
+
+    msg = _message(
+        t.test_unreachable_target_is_reported,
+        SimpleNamespace(target_calculation=never),
+        "scalar, out of reach",
+    )
+    assert "this reference can be held" in msg
+    right = SimpleNamespace(target_calculation=key10.target_calculation)
+    t.test_unreachable_target_is_reported(right, "scalar, out of reach")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -275,3 +325,18 @@ def test_grader_gives_no_marks_for_numbers_as_text(tmp_path):
     assert numbers and all(t.status == "failed" and t.score == 0 for t in numbers)
     assert all("text, not a number" in t.message for t in numbers)
     assert verdicts and all(t.status == "passed" for t in verdicts)
+
+
+def test_a_folder_named_like_an_exercise_is_a_one_line_error(tmp_path, monkeypatch, capsys):
+    """A student's own exNN_* folder beside their work was taken for the exercise and the grader
+    crashed with a FileNotFoundError traceback on its missing test file."""
+    notes = tmp_path / "ex04_my_attempt"
+    notes.mkdir()
+    (notes / "student.py").write_text("def roll_mode(speed):\n    return [0.0, 0.0]\n")
+    monkeypatch.delenv("AUVLAB_EXERCISES_DIR", raising=False)
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(auv.grading.ExerciseNotFoundError, match="has no graded tests"):
+        auv.grading.grade("ex04", notes / "student.py")
+    assert cli.main(["grade", "ex04", "--student", str(notes / "student.py")]) == 2
+    err = capsys.readouterr().err
+    assert "has no graded tests" in err and "--exercises-dir" in err and "Traceback" not in err

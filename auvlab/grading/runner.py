@@ -57,7 +57,13 @@ from typing import Any
 
 from ..exceptions import ConfigurationError
 from ._common import DEFAULT_TIMEOUT, STUDENT_FILE
-from .exercises import Exercise, find_exercise, reference_student_source, reference_table
+from .exercises import (
+    Exercise,
+    ExerciseNotFoundError,
+    find_exercise,
+    reference_student_source,
+    reference_table,
+)
 from .report import GradeReport, TestResult
 from .sandbox import PR_SET_CHILD_SUBREAPER, child_pids, prctl, sweep_pids
 from .static_check import ALLOWED_MODULES, check_submission
@@ -419,6 +425,17 @@ def _run(root: Path, job_dirs: list[Path], timeout: float) -> tuple[dict, dict, 
             return tests, results, problems
 
 
+def _check_test_file(exercise: Exercise) -> None:
+    """An exercise folder without its graded tests (a copy, a folder of notes named exNN_...)."""
+    if not exercise.test_file.is_file():
+        raise ExerciseNotFoundError(
+            f"exercise {exercise.short_name}: {exercise.path} has no graded tests "
+            f"({exercise.test_file.name}); it was taken for the exercise because "
+            f"{exercise.path.parent} holds exNN_* folders. Run from inside the repository or "
+            "pass --exercises-dir (the repository's exercises/ folder)"
+        )
+
+
 def grade_many(
     jobs: Sequence[GradingJob], *, timeout: float = DEFAULT_TIMEOUT
 ) -> list[GradeReport]:
@@ -437,6 +454,8 @@ def grade_many(
         One per job, in order.
     """
     timeout = validate_timeout(timeout)
+    for job in jobs:
+        _check_test_file(job.exercise)
     t_start = time.monotonic()
     root = Path(tempfile.mkdtemp(prefix="auvlab-grade-"))
     os.chmod(root, 0o711)  # workers (another user under root) reach only their own folder

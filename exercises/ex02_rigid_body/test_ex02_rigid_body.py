@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import auvlab as auv
-from auvlab.grading import assert_close, assert_shape
+from auvlab.grading import assert_close, assert_shape, describe_call
 from auvlab.rigid_body import rigid_body_coriolis_product, rigid_body_equations
 
 REFERENCE = {
@@ -47,6 +47,16 @@ CASES = [  # (body, nu, nu_dot)
 def _body_inputs(body: str, **more: object) -> dict[str, object]:
     mass, r_g, inertia = BODIES[body]
     return {"mass": mass, "r_g": r_g, "inertia": inertia, **more}
+
+
+def _rotating(C: np.ndarray, inputs: dict[str, object]) -> None:
+    """A property test of C_RB(ν) scores only a C that is not 0: these bodies rotate."""
+    if not np.any(C):
+        raise AssertionError(
+            f"{describe_call('rigid_body_coriolis', inputs)}: returned a zero matrix, but the "
+            "body rotates ([p, q, r] != 0), so C_RB(nu) != 0; the property checked here holds "
+            "for 0 trivially."
+        )
 
 
 @pytest.mark.points(1)
@@ -99,6 +109,7 @@ def test_rigid_body_coriolis_does_no_work(student, body, nu, nu_dot):
         name="rigid_body_coriolis",
         inputs=inputs,
     )
+    _rotating(C, inputs)
     scale = max(1.0, float(np.abs(C).max()))
     assert_close(
         -C.T,
@@ -124,6 +135,7 @@ def test_rigid_body_coriolis_depends_only_on_rates(student, body, nu, nu_dot):
         name="rigid_body_coriolis",
         inputs=_body_inputs(body, nu=rates_only),
     )
+    _rotating(expected, _body_inputs(body, nu=rates_only))
     assert_close(
         student.rigid_body_coriolis(mass, r_g, inertia, nu),
         expected,

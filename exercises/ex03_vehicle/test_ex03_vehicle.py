@@ -125,7 +125,7 @@ def test_propeller_terms_batch(student):
 @pytest.mark.points(1)
 @pytest.mark.parametrize("n_rpm", [400.0, 795.7747, 1500.0])
 def test_propeller_terms_vanish_at_the_steady_speed(student, n_rpm):
-    """At u = 0.012·n_p (n_p in rad/s) thrust equals drag and ε = 0: the speed-RPM map."""
+    """At u = 0.012·n_p (n_p in rad/s), and not at half that, thrust equals drag and ε = 0."""
     u = VEHICLE.prop_ratio * n_rpm * RPM
     inputs = {"vehicle": _Shown("NPSAUV()"), "u": u, "n_rpm": n_rpm}
     assert_close(
@@ -136,6 +136,16 @@ def test_propeller_terms_vanish_at_the_steady_speed(student, n_rpm):
         atol=1e-12,
         hint="straight steady flight has u = 0.012 n_p, where thrust - drag = 0 and eps = 0",
     )
+    # and only there: at half that speed the propeller accelerates the vehicle (terms that are
+    # 0 everywhere do not show the speed-RPM map)
+    slower = {**inputs, "u": u / 2}
+    thrust = _terms(student.propeller_terms(VEHICLE, u / 2, n_rpm), (), slower)[0]
+    if not thrust > 0.0:
+        raise AssertionError(
+            f"{describe_call('propeller_terms', slower)}: thrust is {format_value(thrust)}, "
+            "expected > 0: below the steady speed 0.012 n_p the propeller accelerates the "
+            "vehicle; the terms vanish at the steady speed only."
+        )
 
 
 @pytest.mark.points(1)

@@ -24,7 +24,7 @@ from auvlab.estimation import (
     noisy_sensors,
 )
 from auvlab.exceptions import InfeasibleError
-from auvlab.grading import assert_close, assert_shape, expect_raises
+from auvlab.grading import assert_close, assert_shape, describe_call, expect_raises
 from auvlab.mpc.target import steady_state_target
 
 REFERENCE = {
@@ -265,10 +265,24 @@ def test_target_is_a_steady_state_within_the_limits(student, kind):
     ],
 )
 def test_unreachable_target_is_reported(student, kind):
-    """No stationary pair meets the reference within the limits: InfeasibleError, not a clip."""
+    """No stationary pair meets the reference within the limits: InfeasibleError, not a clip.
+
+    The same model with a reference it can hold must not raise (always raising is no answer).
+    """
     case = _small(kind)
     with pytest.raises(InfeasibleError):  # the library agrees that it is unreachable
         _library_target(case)
+    # the same model with a reference it can hold has a target: raising there is no answer
+    reachable = {"scalar, out of reach": "scalar", "AUV, propeller capped at 900 RPM": "AUV"}
+    held = _small(reachable[kind])
+    try:
+        _call_target(student, held)
+    except InfeasibleError as exc:
+        raise AssertionError(
+            f"{describe_call('target_calculation', _shown(held))}: raised InfeasibleError "
+            f"({exc}), but this reference can be held within the limits; raise it only when no "
+            "target exists."
+        ) from None
     expect_raises(
         InfeasibleError,
         student.target_calculation,
