@@ -2,11 +2,12 @@
 
 Each case is one answer in an unusual form or with a classic mistake: a number returned as text
 (numpy would read ``"0.8"`` as 0.8), None inside a tuple (numpy would read it as nan), an
-eigenvalue instead of its modulus (complex), degrees where radians are expected, the ceiling of
-the number of samples, Euler's step in place of the exact zero-order hold, a terminal weight
-given as a matrix, and answers that are 0 (or always raise) where a property test would score
-them; and a folder of the student's named like an exercise. The graded test functions are plain functions of ``student``; most cases call
-them directly with a stand-in module, one goes through the grader and its worker process.
+eigenvalue instead of its modulus (complex), a float32 result, degrees where radians are
+expected, the ceiling of the number of samples, Euler's step in place of the exact zero-order
+hold, a terminal weight given as a matrix, answers that are 0 (or always raise) where a property
+test would score them, and a folder of the student's named like an exercise. The graded test
+functions are plain functions of ``student``; most cases call them directly with a stand-in
+module, two go through the grader.
 """
 
 from __future__ import annotations
@@ -340,3 +341,16 @@ def test_a_folder_named_like_an_exercise_is_a_one_line_error(tmp_path, monkeypat
     assert cli.main(["grade", "ex04", "--student", str(notes / "student.py")]) == 2
     err = capsys.readouterr().err
     assert "has no graded tests" in err and "--exercises-dir" in err and "Traceback" not in err
+
+
+def test_values_that_print_alike_are_shown_with_the_digits_that_differ():
+    msg = _message(assert_close, [5516.2407], [5516.2405], name="C", rtol=1e-9)
+    assert "got 5516.2407, expected 5516.2405" in msg
+
+
+def test_a_float32_result_is_named():
+    """float32 (7 digits) fails a 1e-9 tolerance: say so instead of only the tiny error."""
+    exact = np.array([5516.240523, -13.58])
+    msg = _message(assert_close, exact.astype(np.float32), exact, name="C", rtol=1e-9)
+    assert "your result is float32" in msg and "float64" in msg
+    assert "float32" not in _message(assert_close, exact + 1.0, exact, name="C", rtol=1e-9)

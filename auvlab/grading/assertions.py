@@ -117,6 +117,15 @@ def _index_text(index: tuple[int, ...]) -> str:
     return text
 
 
+def _distinct(got: Any, expected: Any) -> tuple[str, str]:
+    """Both values with the digits that tell them apart (5516.24 and 5516.24 do not)."""
+    for precision in (6, 9, 12, 17):
+        a, b = format_value(got, precision=precision), format_value(expected, precision=precision)
+        if a != b:
+            break
+    return a, b
+
+
 def _shape_text(shape: tuple[int, ...]) -> str:
     return f"{shape} (a single number)" if shape == () else str(shape)
 
@@ -393,19 +402,29 @@ def assert_close(
         return
     excess = np.where(outside, err, -np.inf)
     where = tuple(int(i) for i in np.unravel_index(int(np.argmax(excess)), err.shape))
+    got_text, expected_text = _distinct(actual_arr[where], expected_arr[where])
     lines = [
         f"{call}: wrong value.",
         f"  largest error {format_value(err[where], precision=4)} at index {_index_text(where)}: "
-        f"got {format_value(actual_arr[where])}, expected {format_value(expected_arr[where])}",
+        f"got {got_text}, expected {expected_text}",
         f"  {int(outside.sum())} of {err.size} entries outside the tolerance "
         f"|got - expected| <= {atol:g} + {rtol:g}*|expected|",
     ]
     if actual_arr.ndim == 0:
         lines[1] = (
-            f"  largest error {format_value(err[where], precision=4)}: got "
-            f"{format_value(actual_arr[where])}, expected {format_value(expected_arr[where])}"
+            f"  largest error {format_value(err[where], precision=4)}: got {got_text}, "
+            f"expected {expected_text}"
         )
         del lines[2]
+    try:
+        dtype = np.asarray(actual).dtype
+    except (TypeError, ValueError):
+        dtype = None
+    if dtype is not None and dtype.kind == "f" and dtype.itemsize < 8:
+        lines.append(
+            f"  your result is {dtype.name} (about {np.finfo(dtype).precision} significant "
+            "digits); the tolerance needs float64: compute and return float64 arrays"
+        )
     for text, wrong in (mistakes or {}).items():
         wrong_arr = np.asarray(wrong, dtype=float)
         if wrong_arr.shape == actual_arr.shape and np.all(
