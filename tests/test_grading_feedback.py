@@ -276,6 +276,28 @@ def test_ex11_a_float_number_of_samples_is_shown_as_a_float():
     assert "returned float 71.0, expected an int" in msg
 
 
+def test_ex11_a_design_that_does_not_make_the_step_gets_no_overshoot_limits_or_compute_marks():
+    """Np = Nc = 1 with a light weight on u: the speed stays at 0.50 m/s, every limit holds and
+    nothing overshoots; it used to score 9 of the 13 points of part 1."""
+    t = _tests("ex11")
+    idle = {"Np": 1, "Nc": 1, "Q": {"u": 1.0}, "R": {"n": 0.01, "delta_s": 328.0}}
+    student = SimpleNamespace(design=lambda: idle)
+    assert key11.evaluate(idle).first_in_band_s is None
+    for test, criterion in (
+        (t.test_overshoot, "overshoot"),
+        (t.test_limits_held, "limits"),
+        (t.test_compute_budget, "compute"),
+    ):
+        msg = _message(test, student)
+        assert "never reaches the 1 % band" in msg and f"the {criterion} criterion" in msg
+        assert "largest error" in msg
+    t.test_design_is_a_valid_controller(student)  # it is still a valid design
+    # a design that makes the step late (the paper's Np = 40: settles after 87 s) keeps them
+    late = key11.design() | {"Np": 40, "Nc": 10}
+    assert key11.evaluate(late).first_in_band_s is not None
+    t.test_compute_budget(SimpleNamespace(design=lambda: late))
+
+
 # ---------------------------------------------------------------------------------------------
 # through the grader: the text crosses the wire as text
 

@@ -18,6 +18,7 @@ import pytest
 from auvlab.exceptions import ConfigurationError
 from auvlab.grading import describe_call, expect_raises, format_value
 from auvlab.grading.keys import ex11 as key
+from auvlab.paper import PaperScenario
 
 REFERENCE = {
     "design": "auvlab.grading.keys.ex11:design",
@@ -46,6 +47,32 @@ def _design(student) -> tuple[dict, str]:
 def _evaluated(student):
     design, head = _design(student)
     return design, head, key.evaluate(design)
+
+
+def _require_the_step(head: str, result, criterion: str) -> None:
+    """The overshoot, limits and compute criteria are credited to a design that makes the step
+    (its speed reaches the 1 % band of 1 m/s at least once): a controller that barely moves holds
+    every limit and never overshoots."""
+    if result.first_in_band_s is not None:
+        return
+    sc = PaperScenario()
+    band = sc.speed_ref * (1.0 - sc.settle_band)  # the band's lower edge, 0.99 m/s
+    peak = result.peak_speed
+    short = f"{band - peak:.3g} m/s" if math.isfinite(peak) else "a non-finite state"
+    raise AssertionError(
+        "\n".join(
+            [
+                f"{head}: the speed never reaches the 1 % band of 1 m/s in the "
+                f"{SPEC.t_final_s:g} s run (its largest value is {peak:.4g} m/s), so the "
+                f"{criterion} criterion is not credited: it counts for a design that makes the "
+                "step 0.5 -> 1 m/s.",
+                f"  largest error: the speed stays {short} below the band",
+                _measured(result),
+                "  hint: the weight on u must pull the speed to 1 m/s against the weights on "
+                "the moves (R); a design that barely moves holds every limit trivially",
+            ]
+        )
+    )
 
 
 def _measured(result) -> str:
@@ -114,6 +141,7 @@ def test_settling_time(student):
 def test_overshoot(student):
     """The speed never exceeds 1 m/s by more than 1 % of the step 0.5 → 1 m/s."""
     _, head, result = _evaluated(student)
+    _require_the_step(head, result, "overshoot")
     bound = SPEC.overshoot_max_pct
     got = result.overshoot_pct
     if not (math.isfinite(got) and got <= bound):
@@ -147,6 +175,7 @@ LIMITS = {  # violation key -> (the limit, unit of the excess, tolerance)
 def test_limits_held(student):
     """Every Table 2 limit holds over the run: inputs, rates, pitch, depth; every QP solved."""
     _, head, result = _evaluated(student)
+    _require_the_step(head, result, "limits")
     broken = [
         (name, result.violations[name])
         for name, (_, _, tol) in LIMITS.items()
@@ -181,10 +210,12 @@ def test_limits_held(student):
         raise AssertionError("\n".join(lines))
 
 
-@pytest.mark.points(2)
+@pytest.mark.points(2, timeout=RUN_TIMEOUT)
 def test_compute_budget(student):
-    """The QP per step: at most 40 move variables (Nc·nu) and a horizon of at most 160 samples."""
-    design, _ = _design(student)
+    """The QP per step: at most 40 move variables (Nc·nu) and a horizon of at most 160 samples,
+    for a design that makes the step."""
+    design, head_run, result = _evaluated(student)
+    _require_the_step(head_run, result, "compute")
     head = describe_call("QP of design", {"Np": design["Np"], "Nc": design["Nc"]})
     moves, horizon = key.compute_size(design)
     over = []

@@ -305,6 +305,11 @@ class DesignEvaluation:
         Median controller step time [ms] (information only: never graded).
     finite : bool
         False when the state became non-finite.
+    first_in_band_s : float or None
+        First sample time the speed is within the band (None: never, the design does not make
+        the step; the graded tests then withhold the overshoot, limits and compute criteria).
+    peak_speed : float
+        The largest speed of the run [m/s] (NaN when non-finite).
     """
 
     settling_time_s: float | None
@@ -317,6 +322,8 @@ class DesignEvaluation:
     qp_failures: int = 0
     step_ms_median: float = math.nan
     finite: bool = True
+    first_in_band_s: float | None = None
+    peak_speed: float = math.nan
 
 
 def _time_of_worst(t: np.ndarray, excess: np.ndarray) -> float:
@@ -364,7 +371,9 @@ def _evaluate(key: str, T: float) -> DesignEvaluation:
     s = summarize(result, sc)
     speed = result.state("u")
     finite = bool(np.all(np.isfinite(result.x)))
-    outside = np.flatnonzero(~(np.abs(speed - sc.speed_ref) <= sc.settle_band * sc.speed_ref))
+    in_band = np.abs(speed - sc.speed_ref) <= sc.settle_band * sc.speed_ref
+    outside = np.flatnonzero(~in_band)
+    inside = np.flatnonzero(in_band)
     t = result.t
     # when each largest violation happened (input k is applied from t_k on)
     applied = np.hstack([u0[:, None], result.u])
@@ -391,4 +400,6 @@ def _evaluate(key: str, T: float) -> DesignEvaluation:
         qp_failures=int(s["qp_failures"]),
         step_ms_median=float(s["step_time_median_ms"]),
         finite=finite,
+        first_in_band_s=float(t[inside[0]]) if finite and inside.size else None,
+        peak_speed=float(np.nanmax(speed)) if finite else math.nan,
     )
