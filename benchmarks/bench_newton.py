@@ -18,13 +18,12 @@ per horizon); writes ``benchmarks/RESULTS_newton.md``.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from collections import Counter
 
 import _common as C
 import numpy as np
-from bench_screening import cold_qps
+from bench_screening import cold_runs
 from threadpoolctl import threadpool_limits
 
 from auvlab.mpc.solvers import exact
@@ -79,11 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     n_states, repeats = (4, 3) if args.quick else (19, 4)
     started = time.time()
-    results = {}
     with threadpool_limits(1):
-        for Np in HORIZONS:
-            results[Np] = measure(cold_qps(Np, n_states), repeats)
-            print(Np, results[Np], file=sys.stderr, flush=True)
+        results = cold_runs(measure, HORIZONS, n_states, repeats)
     header = [
         "Np = Nc", "QPs", "Newton, then DAQP: median / max [ms]",
         "screened DAQP alone: median / max [ms]", "median ratio (DAQP / route)",

@@ -56,6 +56,15 @@ def cold_qps(Np: int, n_states: int) -> list:
     return captured
 
 
+def cold_runs(measure, horizons: tuple[int, ...], n_states: int, repeats: int) -> dict:
+    """``measure(cold_qps(Np, n_states), repeats)`` per horizon, each result also on stderr."""
+    results = {}
+    for Np in horizons:
+        results[Np] = measure(cold_qps(Np, n_states), repeats)
+        print(Np, results[Np], file=sys.stderr, flush=True)
+    return results
+
+
 def rows_kept(qp) -> int:
     """The rows the screened solve holds at its last round."""
     kept: list[int] = []
@@ -141,11 +150,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     n_states, repeats = (4, 3) if args.quick else (15, 5)
     started = time.time()
-    results = {}
     with threadpool_limits(1):
-        for Np in HORIZONS:
-            results[Np] = measure(cold_qps(Np, n_states), repeats)
-            print(Np, results[Np], file=sys.stderr, flush=True)
+        results = cold_runs(measure, HORIZONS, n_states, repeats)
         steps = {Np: first_steps(Np, 4 if args.quick else 10) for Np in (40, 80, 160)}
         print(steps, file=sys.stderr, flush=True)
     header = [

@@ -111,14 +111,21 @@ def test_quadprog_multipliers_equal_daqps(rng):
     np.testing.assert_allclose(lb_q, lb_d, rtol=0, atol=1e-7 * scale)
 
 
-def test_infeasible_qp_fails_on_every_route_and_the_next_feasible_one_is_cold(rng):
-    solver = controllers_solver()
+def infeasible_qp(rng):
+    """A 4-variable QP whose two rows z_0 <= -0.5 and -z_0 <= -0.5 no z satisfies."""
     qp = random_qp(rng, n=4, m=2)
-    G = np.vstack([np.eye(4)[:1], -np.eye(4)[:1]])  # z_0 <= -0.5 and -z_0 <= -0.5: empty
+    G = np.vstack([np.eye(4)[:1], -np.eye(4)[:1]])
     bad = CondensedQP(
         P=qp.P, q=qp.q, G=G, h=np.array([-0.5, -0.5]), A=None, b=None, lb=qp.lb, ub=qp.ub,
         n_du=4, n_slack=0, scale=qp.scale,
     )  # fmt: skip
+    return bad
+
+
+def test_infeasible_qp_fails_on_every_route_and_the_next_feasible_one_is_cold(rng):
+    solver = controllers_solver()
+    bad = infeasible_qp(rng)
+    qp, G = bad, bad.G
     res = solver.solve(bad)
     assert not res.success and res.route == "proxsuite"  # the cold route failed, then ProxQP
     good = CondensedQP(

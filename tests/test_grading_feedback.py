@@ -12,13 +12,13 @@ module, two go through the grader.
 
 from __future__ import annotations
 
-import importlib.util
 import textwrap
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from test_grading_hints import _tests  # an exercise's graded tests, as a module
 
 import auvlab as auv
 from auvlab import cli
@@ -30,14 +30,6 @@ from auvlab.grading.keys import ex10 as key10
 from auvlab.grading.keys import ex11 as key11
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-def _tests(exercise: str):
-    path = next((REPO / "exercises").glob(f"{exercise}_*/test_{exercise}_*.py"))
-    spec = importlib.util.spec_from_file_location(f"feedback_{exercise}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _message(func, *args, **kwargs) -> str:

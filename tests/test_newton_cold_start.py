@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from test_cold_start import assert_seed_is_the_solution, random_qp
+from test_cold_start import assert_seed_is_the_solution, infeasible_qp, random_qp
 from test_cold_start import references as exact_answers
 from test_screened_daqp import kkt_residuals, many_rows_qp
 
@@ -157,12 +157,7 @@ def test_a_singular_hessian_is_left_to_daqp(newton_at_any_size, rng):
 
 
 def test_an_infeasible_qp_is_not_solved_by_the_cold_route(newton_at_any_size, rng):
-    qp = random_qp(rng, n=4, m=2)
-    G = np.vstack([np.eye(4)[:1], -np.eye(4)[:1]])  # z_0 <= -0.5 and -z_0 <= -0.5: empty
-    bad = CondensedQP(
-        P=qp.P, q=qp.q, G=G, h=np.array([-0.5, -0.5]), A=None, b=None, lb=qp.lb, ub=qp.ub,
-        n_du=4, n_slack=0, scale=qp.scale,
-    )  # fmt: skip
+    bad = infeasible_qp(rng)  # z_0 <= -0.5 and -z_0 <= -0.5
     answer, _, _ = solve_newton(bad)
     assert answer is None
     _, status, _, _, _ = solve_cold(bad, "daqp")
