@@ -5,7 +5,10 @@ Exact up to round-off, they answer when ProxQP fails or its answer cannot be cer
 :mod:`qpsolvers` halves the call overhead and keeps qpsolvers (and every backend it imports) out
 of the controllers' path. On large QPs (:data:`SCREEN_MIN_SIZE`) DAQP is given the rows as
 they are found violated, which gives the same minimizer at a fraction of the cost
-(:func:`solve_exact_dual`).
+(:func:`solve_exact_dual`). On the cold-start route (:class:`~auvlab.mpc.solvers.QPSolver`
+``cold_start="daqp"``), a QP from :data:`NEWTON_MIN_SIZE` entries first gets a few active-set
+Newton iterations, whose answer is used only when the KKT certificate of
+:func:`~auvlab.mpc.solvers.polish.polish_with_duals` accepts it (:func:`solve_newton`).
 """
 
 from __future__ import annotations
