@@ -20,8 +20,8 @@ import scipy.linalg
 
 import auvlab as auv
 from auvlab.mpc import LinearMPC, QPSolver, build_condensed_qp
+from auvlab.mpc.solvers import exact as exact_module
 from auvlab.mpc.solvers import proxqp as proxqp_module
-from auvlab.mpc.solvers import solver as solver_module
 
 X0, U0 = auv.trim(speed=1.0, depth=10.0)
 N_I, S_I = auv.InputIdx.N, auv.InputIdx.DELTA_S
@@ -142,7 +142,7 @@ def test_proxsuite_raising_falls_back_to_the_exact_solver(monkeypatch):
 
 def test_every_backend_raising_ends_in_hold(monkeypatch):
     monkeypatch.setattr(proxqp_module.ProxQP, "solve", raising(RuntimeError("proxqp down")))
-    monkeypatch.setattr(solver_module, "solve_exact_dual", raising(OSError("no daqp library")))
+    monkeypatch.setattr(exact_module, "solve_exact_dual", raising(OSError("no daqp library")))
     ctrl = mpc()
     u, info = ctrl.step(X0, U0)
     assert info.status == "error" and info.fallback == "hold"
@@ -253,7 +253,7 @@ def test_closed_loop_with_a_flaky_solver_never_applies_a_bad_input(monkeypatch):
 def test_summary_of_a_run_failing_at_the_first_step_is_strict_json(monkeypatch, tmp_path):
     """A failure at step 0 used to write "max_slack": NaN (not JSON) into summary.json."""
     monkeypatch.setattr(proxqp_module.ProxQP, "solve", raising(RuntimeError("down")))
-    monkeypatch.setattr(solver_module, "solve_exact_dual", raising(RuntimeError("down too")))
+    monkeypatch.setattr(exact_module, "solve_exact_dual", raising(RuntimeError("down too")))
     run = auv.paper.run(horizons=(5,), t_final=1.0)
     s = run.summary[5]
     assert s["qp_failures"] == 4 and s["fallbacks"] == {"shifted_plan": 0, "hold": 4}

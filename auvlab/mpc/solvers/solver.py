@@ -35,8 +35,9 @@ import numpy as np
 from ..._validation import check_int, check_positive
 from ...exceptions import ConfigurationError
 from ..qp import CondensedQP
+from . import exact
 from .crosscheck import solve_qpsolvers
-from .exact import EXACT_BACKENDS, newton_applies, solve_exact_dual, solve_newton
+from .exact import EXACT_BACKENDS
 from .proxqp import ProxQP
 
 __all__ = ["QPResult", "QPSolver"]
@@ -371,24 +372,15 @@ class QPSolver:
         """Solve ``qp`` with the exact backend ``name`` (checked); with ``seed``, seed ProxQP.
 
         With ``seed`` (the cold-start route) a large QP gets active-set Newton iterations
-        first (:func:`~auvlab.mpc.solvers.exact.solve_newton`; DAQP then starts from their last
+        first (:func:`~auvlab.mpc.solvers.exact.solve_cold`; DAQP then starts from their last
         active set when they do not certify an answer). Returns (z, status, max
         violation, iterations, method: "newton" or ``name``). Raises what the backend raises
         (the callers turn it into a status).
         """
-        method, start, spent = name, None, 0
-        zf: np.ndarray | None
-        duals: tuple[np.ndarray, np.ndarray] | None
-        iters: int | None
-        answer = None
-        if seed and newton_applies(qp, name):
-            answer, start, spent = solve_newton(qp)
-        if answer is not None:
-            zf, sf, duals, iters = answer
-            method = "newton"
+        if seed:
+            zf, sf, duals, iters, method = exact.solve_cold(qp, name)
         else:
-            zf, sf, duals, iters = solve_exact_dual(qp, name, start=start)
-            iters = None if iters is None else iters + spent
+            (zf, sf, duals, iters), method = exact.solve_exact_dual(qp, name), name
         zf, sf, vf = self._checked(qp, zf, sf)
         if seed and sf == "solved" and duals is not None and self._proxqp is not None:
             try:
